@@ -1,0 +1,277 @@
+//! The command line: `mefi run | plan | dag | show | verify | gc`.
+
+mod inspect;
+mod maintain;
+mod run;
+mod select;
+
+use crate::progress::Verbosity;
+use crate::registry::Registry;
+use crate::spec::{LoadOptions, Pipeline, SpecErrors};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Exit statuses, one per kind of failure.
+pub mod exit {
+    /// The pipeline, an argument or a selector is invalid (also clap's usage errors).
+    pub const INVALID_INPUT: u8 = 2;
+    /// One or more stage instances failed.
+    pub const STAGE_FAILED: u8 = 3;
+    /// `mefi verify` found corrupt artifacts (now quarantined).
+    pub const CORRUPT_CACHE: u8 = 4;
+    /// Something outside the pipeline went wrong (disk, permissions): an environment error.
+    pub const ENVIRONMENT: u8 = 1;
+    /// Interrupted (Ctrl-C).
+    pub const INTERRUPTED: u8 = 130;
+}
+
+const AFTER_HELP: &str = "\
+Exit status: 0 success, 1 environment error (disk, permissions), 2 invalid pipeline or arguments,
+3 a stage failed, 4 `verify` found corrupt artifacts, 130 interrupted.
+
+Typical session:
+  mefi plan                                        what would run, and why
+  mefi run                                         run what is stale (all cores)
+  mefi run --set cases.case3.geometry.lvot_radius_mm=12
+  mefi show geometry/case3                         an instance's manifest, files and metrics
+  mefi run --profile smoke                         the whole chain on tiny meshes";
+
+/// Reproduces the Pil–Kuchumov 2025 LV-shape / aortic-valve study as a cached pipeline.
+///
+/// Each stage instance's output is stored under a key computed from its stage kind, its
+/// implementation, its parameters and the content of its inputs; a run redoes only what changed.
+#[derive(Debug, Parser)]
+#[command(name = "mefi", version, about, long_about, after_help = AFTER_HELP)]
+pub struct Cli {
+    #[command(flatten)]
+    global: Global,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Args)]
+struct Global {
+    /// The pipeline file.
+    #[arg(
+        short = 'f',
+        long = "file",
+        global = true,
+        default_value = "pipeline.yaml",
+        value_name = "FILE"
+    )]
+    file: PathBuf,
+    /// The cache folder [default: `cache/` beside the pipeline file].
+    #[arg(long, global = true, env = "MEFI_CACHE", value_name = "DIR")]
+    cache: Option<PathBuf>,
+    /// Print only failures and the final summary.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    /// Print more: fresh instances in plans, each start in runs.
+    #[arg(short, long, global = true)]
+    verbose: bool,
+}
+
+/// Choices shared by the commands that load the pipeline.
+#[derive(Debug, Args, Clone)]
+pub(crate) struct PipelineArgs {
+    /// A profile of the pipeline file (e.g. `smoke`); the default is the full study.
+    #[arg(long, value_name = "NAME")]
+    profile: Option<String>,
+    /// Override any value of the pipeline file: `--set cases.case3.geometry.lvot_radius_mm=12`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub(crate) enum Format {
+    Text,
+    Json,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub(crate) enum GraphFormat {
+    Dot,
+    Mermaid,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run what is stale (all instances, or the selected ones and what they need).
+    ///
+    /// SELECTOR: an instance (`fibers/case3`, `valve_fsi/case1@L2`), a stage (`fibers`), a case
+    /// (`case3`), or a glob over instance names (`'*/case3'`, `'geometry/*@L1'`).
+    Run {
+        selectors: Vec<String>,
+        #[command(flatten)]
+        pipeline: PipelineArgs,
+        /// Instances to run at once [default: the number of cores].
+        #[arg(short, long, value_name = "N")]
+        jobs: Option<usize>,
+        /// Threads shared by running instances [default: the number of cores].
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Rebuild these even if fresh (dependents rerun only if the output changes).
+        #[arg(long, value_name = "SELECTOR")]
+        force: Vec<String>,
+    },
+    /// Say, per instance, whether it is fresh or will run, and why.
+    Plan {
+        selectors: Vec<String>,
+        #[command(flatten)]
+        pipeline: PipelineArgs,
+        #[arg(long, value_name = "SELECTOR")]
+        force: Vec<String>,
+        #[arg(long, value_enum, default_value = "text")]
+        format: Format,
+    },
+    /// Draw the instance graph (or the stage graph with `--stages`).
+    Dag {
+        #[command(flatten)]
+        pipeline: PipelineArgs,
+        #[arg(long, value_enum, default_value = "dot")]
+        format: GraphFormat,
+        /// One node per stage instead of per instance.
+        #[arg(long)]
+        stages: bool,
+    },
+    /// Show an instance: its manifest, files and summary metrics.
+    Show {
+        instance: String,
+        #[command(flatten)]
+        pipeline: PipelineArgs,
+        #[arg(long, value_enum, default_value = "text")]
+        format: Format,
+    },
+    /// Re-hash every artifact in the cache; move corrupt ones to `quarantine/`.
+    Verify,
+    /// Remove artifacts that no profile of the pipeline uses, and leftovers of killed runs.
+    Gc {
+        /// Only list what would be removed.
+        #[arg(long)]
+        dry_run: bool,
+    },
+}
+
+/// A failure at the CLI edge, with its exit status.
+pub(crate) struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn invalid(message: impl Into<String>) -> Self {
+        Failure {
+            code: exit::INVALID_INPUT,
+            message: message.into(),
+        }
+    }
+    pub fn env(message: impl Into<String>) -> Self {
+        Failure {
+            code: exit::ENVIRONMENT,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<SpecErrors> for Failure {
+    fn from(e: SpecErrors) -> Self {
+        Failure::invalid(e.to_string().trim_end().to_string())
+    }
+}
+
+/// Context shared by the subcommands.
+pub(crate) struct Env {
+    pub registry: Registry,
+    pub file: PathBuf,
+    pub cache_dir: PathBuf,
+    pub verbosity: Verbosity,
+}
+
+impl Env {
+    pub fn load(&self, args: &PipelineArgs) -> Result<Pipeline, Failure> {
+        self.load_profile(args.profile.clone(), args.set.clone())
+    }
+
+    pub fn load_profile(
+        &self,
+        profile: Option<String>,
+        overrides: Vec<String>,
+    ) -> Result<Pipeline, Failure> {
+        let options = LoadOptions { profile, overrides };
+        Ok(crate::spec::load(&self.file, &options, &self.registry)?)
+    }
+
+    pub fn open_cache(&self) -> Result<crate::cache::Cache, Failure> {
+        crate::cache::Cache::open(&self.cache_dir).map_err(|e| {
+            Failure::env(format!(
+                "cannot open the cache at {}: {e}",
+                self.cache_dir.display()
+            ))
+        })
+    }
+}
+
+fn default_cache_dir(file: &Path) -> PathBuf {
+    file.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .join("cache")
+}
+
+/// Runs the CLI with the given stage kinds (plus the built-ins).
+pub fn main(registry: Registry) -> ExitCode {
+    let cli = Cli::parse();
+    std::panic::set_hook(crate::exec::panic_hook());
+    let verbosity = if cli.global.quiet {
+        Verbosity::Quiet
+    } else if cli.global.verbose {
+        Verbosity::Verbose
+    } else {
+        Verbosity::Normal
+    };
+    let env = Env {
+        registry,
+        cache_dir: cli
+            .global
+            .cache
+            .clone()
+            .unwrap_or_else(|| default_cache_dir(&cli.global.file)),
+        file: cli.global.file.clone(),
+        verbosity,
+    };
+    let result = match cli.command {
+        Command::Run {
+            selectors,
+            pipeline,
+            jobs,
+            threads,
+            force,
+        } => run::run(&env, &selectors, &pipeline, jobs, threads, &force),
+        Command::Plan {
+            selectors,
+            pipeline,
+            force,
+            format,
+        } => run::plan(&env, &selectors, &pipeline, &force, format),
+        Command::Dag {
+            pipeline,
+            format,
+            stages,
+        } => inspect::dag(&env, &pipeline, format, stages),
+        Command::Show {
+            instance,
+            pipeline,
+            format,
+        } => inspect::show(&env, &instance, &pipeline, format),
+        Command::Verify => maintain::verify(&env),
+        Command::Gc { dry_run } => maintain::gc(&env, dry_run),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(f) => {
+            eprintln!("error: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}

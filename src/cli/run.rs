@@ -1,0 +1,217 @@
+//! `mefi run` and `mefi plan`.
+
+use super::select::{select, with_upstream};
+use super::{Env, Failure, Format, PipelineArgs, exit};
+use crate::exec::{self, LocalExecutor, RunOptions};
+use crate::plan::{Resolver, Status};
+use crate::progress::{self, Verbosity};
+use serde::Serialize;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+fn cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+fn force_flags(pipeline: &crate::spec::Pipeline, force: &[String]) -> Result<Vec<bool>, Failure> {
+    if force.is_empty() {
+        Ok(vec![false; pipeline.instances.len()])
+    } else {
+        select(pipeline, force)
+    }
+}
+
+#[derive(Serialize)]
+struct PlanRow<'a> {
+    instance: &'a str,
+    stage: &'a str,
+    status: Status,
+    reasons: Vec<String>,
+    key: Option<String>,
+}
+
+pub(super) fn plan(
+    env: &Env,
+    selectors: &[String],
+    args: &PipelineArgs,
+    force: &[String],
+    format: Format,
+) -> Result<u8, Failure> {
+    let pipeline = env.load(args)?;
+    let targets = with_upstream(&pipeline, &select(&pipeline, selectors)?);
+    let force = force_flags(&pipeline, force)?;
+    let cache = env.open_cache()?;
+    let resolver = Resolver::new(&pipeline, &cache, &env.registry)?;
+    let entries = resolver.plan(&force);
+    let rows: Vec<PlanRow> = entries
+        .iter()
+        .enumerate()
+        .filter(|(id, _)| targets[*id])
+        .map(|(id, e)| PlanRow {
+            instance: &pipeline.instances[id].name,
+            stage: &pipeline.stage_of(id).name,
+            status: e.status,
+            reasons: e.reasons.iter().map(ToString::to_string).collect(),
+            key: e.key.map(|k| k.to_hex()),
+        })
+        .collect();
+    match format {
+        Format::Json => {
+            let text =
+                serde_json::to_string_pretty(&rows).map_err(|e| Failure::env(e.to_string()))?;
+            println!("{text}");
+        }
+        Format::Text => {
+            let to_run = rows.iter().filter(|r| r.status == Status::Run).count();
+            let profile = pipeline
+                .profile
+                .as_deref()
+                .map(|p| format!(" (profile {p})"))
+                .unwrap_or_default();
+            println!(
+                "{}{profile}: {} instances, {} fresh, {to_run} to run",
+                pipeline.study,
+                rows.len(),
+                rows.len() - to_run
+            );
+            let width = rows.iter().map(|r| r.instance.len()).max().unwrap_or(0);
+            for row in &rows {
+                match row.status {
+                    Status::Fresh if env.verbosity >= Verbosity::Verbose => {
+                        println!("  fresh {:width$}", row.instance);
+                    }
+                    Status::Fresh => {}
+                    Status::Run => {
+                        println!(
+                            "  run   {:width$}  {}",
+                            row.instance,
+                            row.reasons.join("; ")
+                        );
+                    }
+                }
+            }
+        }
+    }
+    Ok(0)
+}
+
+/// Set by Ctrl-C; a second Ctrl-C exits at once.
+static CANCEL: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+
+fn cancel_flag() -> Arc<AtomicBool> {
+    CANCEL
+        .get_or_init(|| {
+            let flag = Arc::new(AtomicBool::new(false));
+            let handler_flag = flag.clone();
+            let _ = ctrlc::set_handler(move || {
+                if handler_flag.swap(true, Ordering::SeqCst) {
+                    eprintln!("\ninterrupted again: exiting now (nothing partial is kept)");
+                    std::process::exit(i32::from(exit::INTERRUPTED));
+                }
+            });
+            flag
+        })
+        .clone()
+}
+
+pub(super) fn run(
+    env: &Env,
+    selectors: &[String],
+    args: &PipelineArgs,
+    jobs: Option<usize>,
+    threads: Option<usize>,
+    force: &[String],
+) -> Result<u8, Failure> {
+    let pipeline = env.load(args)?;
+    let targets = with_upstream(&pipeline, &select(&pipeline, selectors)?);
+    let force = force_flags(&pipeline, force)?;
+    for (name, v) in [("--jobs", jobs), ("--threads", threads)] {
+        if v == Some(0) {
+            return Err(Failure::invalid(format!("{name} 0: allowed: 1 or more")));
+        }
+    }
+    let threads = threads.unwrap_or_else(cores);
+    let jobs = jobs.unwrap_or(threads);
+    let cache = env.open_cache()?;
+    let _shared = match cache.try_lock_cache(false) {
+        Ok(Some(lock)) => lock,
+        Ok(None) => {
+            eprintln!(
+                "waiting: `mefi gc` or `mefi verify` holds the cache {}",
+                cache.root().display()
+            );
+            cache
+                .lock_cache(false)
+                .map_err(|e| Failure::env(format!("cannot lock the cache: {e}")))?
+        }
+        Err(e) => return Err(Failure::env(format!("cannot lock the cache: {e}"))),
+    };
+    cache.clean_staging().map_err(|e| {
+        Failure::env(format!(
+            "cannot clean {}/staging: {e}",
+            cache.root().display()
+        ))
+    })?;
+    let resolver = Resolver::new(&pipeline, &cache, &env.registry)?;
+    let plan = resolver.plan(&force);
+    let cancel = cancel_flag();
+    let mut executor =
+        LocalExecutor::new(cache.clone(), env.registry.clone(), jobs, cancel.clone());
+    let mut progress = progress::for_stderr(env.verbosity);
+    if env.verbosity >= Verbosity::Verbose {
+        for (id, e) in plan.iter().enumerate() {
+            if targets[id] && e.status == Status::Run {
+                let reasons: Vec<String> = e.reasons.iter().map(ToString::to_string).collect();
+                progress.note(&format!(
+                    "will run {}: {}",
+                    pipeline.instances[id].name,
+                    reasons.join("; ")
+                ));
+            }
+        }
+    }
+    let options = RunOptions {
+        threads,
+        force,
+        targets,
+        grace: Duration::from_secs(5),
+    };
+    let report = exec::run(
+        &resolver,
+        &plan,
+        &mut executor,
+        progress.as_mut(),
+        &options,
+        &cancel,
+    );
+    eprintln!(
+        "{}: {} built, {} fresh, {} reused after identical inputs, {} failed, {} skipped ({:.2} s)",
+        if report.cancelled {
+            "interrupted"
+        } else {
+            "done"
+        },
+        report.built.len(),
+        report.fresh,
+        report.reused.len(),
+        report.failed.len(),
+        report.skipped.len(),
+        report.wall_time_s,
+    );
+    for (name, message, log) in &report.failed {
+        eprintln!("FAILED {name}: {message}\n    log: {}", log.display());
+    }
+    for (name, because) in &report.skipped {
+        eprintln!("skipped {name}: its input {because} failed");
+    }
+    if report.cancelled {
+        Ok(exit::INTERRUPTED)
+    } else if !report.failed.is_empty() {
+        Ok(exit::STAGE_FAILED)
+    } else {
+        Ok(0)
+    }
+}

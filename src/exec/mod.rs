@@ -1,0 +1,23 @@
+//! Executing instances: the scheduler walks the DAG and hands ready instances to an
+//! [`Executor`], which runs each one through [`materialize`] (local threads today; a Slurm job
+//! running `mefi` on the same cache later). Stages know nothing of either.
+
+mod job;
+mod local;
+mod schedule;
+
+pub use job::{Job, JobInput, Outcome, materialize, panic_hook};
+pub use local::LocalExecutor;
+pub use schedule::{RunOptions, RunReport, run};
+
+use std::time::Duration;
+
+/// Runs jobs somewhere and reports when each is done.
+pub trait Executor {
+    /// How many jobs may be in flight at once.
+    fn capacity(&self) -> usize;
+    /// Starts a job; its outcome comes back from [`Executor::wait`].
+    fn submit(&mut self, job: Job);
+    /// Waits up to `timeout` for one job to finish.
+    fn wait(&mut self, timeout: Duration) -> Option<(usize, Outcome)>;
+}

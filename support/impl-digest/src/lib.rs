@@ -1,0 +1,413 @@
+//! Build-script helper that owns the *implementation digest* of a crate.
+//!
+//! A crate's `build.rs` calls [`emit`]; the crate can then read
+//! `env!("MEFI_IMPLEMENTATION_DIGEST")`, 64 lowercase hex characters (blake3). The digest
+//! identifies the implementation of that crate: it changes when the crate's sources change,
+//! when the sources of any workspace crate it depends on (transitively, through `path`
+//! dependencies, directly or via `workspace = true`) change, or when the versions of the
+//! registry crates in its dependency closure change. It is a pure function of file contents
+//! and relative paths, so it is the same on every machine for the same sources.
+//!
+//! | Goes into the digest | Why |
+//! |---|---|
+//! | package name of every crate in the path-dependency closure, sorted by name | identifies the crates |
+//! | each crate's `Cargo.toml` content | features, dependency requirements, edition |
+//! | each crate's build script (`build.rs`, or `package.build`) content, if any | it shapes the build |
+//! | every file under each crate's `src/`: relative path (`/` separators), length, content | sources; renames and moves count |
+//! | `name version checksum-or-source` of every registry package reachable in `Cargo.lock` | registry versions in the closure |
+//!
+//! | Left out | Why |
+//! |---|---|
+//! | absolute paths | the digest must not depend on where the checkout lives |
+//! | mtimes, permissions, environment, host, toolchain | not part of the sources; they differ between machines |
+//! | files outside `src/` (README, `tests/`, `benches/`, `examples/`) | they do not build the library or binaries |
+//! | sources of path crates reached only through `[dev-dependencies]`/`[build-dependencies]` | not linked into the crate |
+//!
+//! The `Cargo.lock` walk over-approximates: the lockfile does not say which edges are normal,
+//! dev or build dependencies, so registry packages reached through any of them are included
+//! (as is everything reached through path crates in the lock graph). A spurious change of
+//! the digest is harmless; a missed one is not. A missing `Cargo.lock` is skipped silently.
+
+use std::collections::{BTreeMap, BTreeSet, HashSet};
+use std::fmt;
+use std::fs;
+use std::io;
+use std::path::{Path, PathBuf};
+
+use toml::{Table, Value};
+
+/// The result of [`implementation_digest`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Digest {
+    /// blake3 digest, 64 lowercase hex characters.
+    pub hex: String,
+    /// Paths whose change must rerun the build script (`cargo:rerun-if-changed`).
+    pub watched: Vec<PathBuf>,
+}
+
+/// Why the digest could not be computed.
+#[derive(Debug)]
+pub enum Error {
+    /// A file or directory could not be read.
+    Io { path: PathBuf, source: io::Error },
+    /// A `Cargo.toml` or `Cargo.lock` is not valid TOML.
+    Toml {
+        path: PathBuf,
+        source: toml::de::Error,
+    },
+    /// A manifest is valid TOML but not usable (missing name, unknown workspace dependency...).
+    Manifest { path: PathBuf, message: String },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Io { path, source } => write!(f, "cannot read {}: {source}", path.display()),
+            Error::Toml { path, source } => write!(f, "cannot parse {}: {source}", path.display()),
+            Error::Manifest { path, message } => write!(f, "{}: {message}", path.display()),
+        }
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Error::Io { source, .. } => Some(source),
+            Error::Toml { source, .. } => Some(source),
+            Error::Manifest { .. } => None,
+        }
+    }
+}
+
+/// Computes the digest of the crate whose build script runs and prints the `cargo:` lines:
+/// `cargo:rustc-env=MEFI_IMPLEMENTATION_DIGEST=<hex>` and one `cargo:rerun-if-changed=` per
+/// watched path. Panics with a clear message on any I/O or parse error.
+pub fn emit() {
+    let dir = std::env::var_os("CARGO_MANIFEST_DIR")
+        .expect("mefi-impl-digest: CARGO_MANIFEST_DIR is not set; call emit() from a build script");
+    let package = std::env::var("CARGO_PKG_NAME")
+        .expect("mefi-impl-digest: CARGO_PKG_NAME is not set; call emit() from a build script");
+    let digest = implementation_digest(Path::new(&dir)).unwrap_or_else(|e| {
+        panic!("mefi-impl-digest: cannot compute the implementation digest of `{package}`: {e}")
+    });
+    for path in &digest.watched {
+        println!("cargo:rerun-if-changed={}", path.display());
+    }
+    println!("cargo:rustc-env=MEFI_IMPLEMENTATION_DIGEST={}", digest.hex);
+}
+
+/// One crate of the path-dependency closure.
+struct Crate {
+    dir: PathBuf,
+    manifest: String,
+    /// Build script: relative path as written (or `build.rs`) and absolute path.
+    build: Option<(String, PathBuf)>,
+}
+
+/// Computes the implementation digest of the crate whose `Cargo.toml` is in `manifest_dir`.
+pub fn implementation_digest(manifest_dir: &Path) -> Result<Digest, Error> {
+    let start = canonical(manifest_dir)?;
+    let workspace = find_workspace(&start)?;
+    let crates = closure(&start, workspace.as_ref())?;
+
+    let mut hasher = blake3::Hasher::new();
+    put(&mut hasher, b"mefi-impl-digest/v1");
+    let mut watched = Vec::new();
+    for (name, krate) in &crates {
+        put(&mut hasher, b"crate");
+        put(&mut hasher, name.as_bytes());
+        put(&mut hasher, krate.manifest.as_bytes());
+        watched.push(krate.dir.join("Cargo.toml"));
+        match &krate.build {
+            Some((rel, path)) => {
+                put(&mut hasher, b"build");
+                put(&mut hasher, rel.as_bytes());
+                put(&mut hasher, &read(path)?);
+                watched.push(path.clone());
+            }
+            None => put(&mut hasher, b"no-build"),
+        }
+        let src = krate.dir.join("src");
+        let mut files = Vec::new();
+        if src.is_dir() {
+            src_files(&src, "", &mut files)?;
+            watched.push(src);
+        }
+        files.sort();
+        put(&mut hasher, b"src");
+        put(&mut hasher, &(files.len() as u64).to_le_bytes());
+        for (rel, path) in &files {
+            put(&mut hasher, rel.as_bytes());
+            put(&mut hasher, &read(path)?); // length-prefixed content
+        }
+    }
+
+    let root = workspace
+        .as_ref()
+        .map_or(start.as_path(), |(dir, _)| dir.as_path());
+    let lock_path = root.join("Cargo.lock");
+    if lock_path.is_file() {
+        let registry = lock_closure(&lock_path, crates.keys())?;
+        put(&mut hasher, b"lock");
+        put(&mut hasher, &(registry.len() as u64).to_le_bytes());
+        for entry in &registry {
+            put(&mut hasher, entry.as_bytes());
+        }
+        watched.push(lock_path);
+    } else {
+        put(&mut hasher, b"no-lock");
+    }
+    // The closure itself depends on `[workspace.dependencies]`: rerun when it changes too.
+    if workspace.is_some() {
+        watched.push(root.join("Cargo.toml"));
+    }
+    let mut seen = HashSet::new();
+    watched.retain(|p| seen.insert(p.clone()));
+
+    Ok(Digest {
+        hex: hasher.finalize().to_hex().to_string(),
+        watched,
+    })
+}
+
+/// Feeds one length-prefixed field, so that field boundaries are unambiguous.
+fn put(hasher: &mut blake3::Hasher, bytes: &[u8]) {
+    hasher.update(&(bytes.len() as u64).to_le_bytes());
+    hasher.update(bytes);
+}
+
+fn io_err(path: &Path) -> impl FnOnce(io::Error) -> Error + '_ {
+    move |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn canonical(path: &Path) -> Result<PathBuf, Error> {
+    fs::canonicalize(path).map_err(io_err(path))
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, Error> {
+    fs::read(path).map_err(io_err(path))
+}
+
+fn read_toml(path: &Path) -> Result<(String, Table), Error> {
+    let text = fs::read_to_string(path).map_err(io_err(path))?;
+    let table = text.parse::<Table>().map_err(|source| Error::Toml {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok((text, table))
+}
+
+fn manifest_err(path: &Path, message: String) -> Error {
+    Error::Manifest {
+        path: path.to_path_buf(),
+        message,
+    }
+}
+
+/// The first directory at or above `dir` whose `Cargo.toml` has a `[workspace]` table, with
+/// that manifest parsed.
+fn find_workspace(dir: &Path) -> Result<Option<(PathBuf, Table)>, Error> {
+    for ancestor in dir.ancestors() {
+        let manifest = ancestor.join("Cargo.toml");
+        if manifest.is_file() {
+            let (_, table) = read_toml(&manifest)?;
+            if table.get("workspace").is_some_and(Value::is_table) {
+                return Ok(Some((ancestor.to_path_buf(), table)));
+            }
+        }
+    }
+    Ok(None)
+}
+
+/// The crates reachable from `start` through normal `path` dependencies, keyed by package name.
+fn closure(
+    start: &Path,
+    start_workspace: Option<&(PathBuf, Table)>,
+) -> Result<BTreeMap<String, Crate>, Error> {
+    let mut crates = BTreeMap::new();
+    let mut seen = HashSet::new();
+    let mut stack = vec![start.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        if !seen.insert(dir.clone()) {
+            continue;
+        }
+        let manifest_path = dir.join("Cargo.toml");
+        let (manifest, table) = read_toml(&manifest_path)?;
+        let name = table
+            .get("package")
+            .and_then(|p| p.get("name"))
+            .and_then(Value::as_str)
+            .ok_or_else(|| manifest_err(&manifest_path, "no [package] name".into()))?
+            .to_string();
+        let build = match table.get("package").and_then(|p| p.get("build")) {
+            Some(Value::Boolean(false)) => None,
+            Some(Value::String(rel)) => Some((rel.clone(), dir.join(rel))),
+            _ => Some(("build.rs".to_string(), dir.join("build.rs"))).filter(|(_, p)| p.is_file()),
+        };
+        // The start crate's workspace is known; others are looked up lazily when needed.
+        let mut workspace = (dir == start).then(|| start_workspace.cloned());
+        for dep in dependency_entries(&table) {
+            let (key, spec) = dep;
+            let Some(spec) = spec.as_table() else {
+                continue;
+            };
+            // `package = "..."` renames need no special care: the dependency's own manifest
+            // gives its package name.
+            let path = if let Some(rel) = spec.get("path").and_then(Value::as_str) {
+                dir.join(rel)
+            } else if spec.get("workspace").and_then(Value::as_bool) == Some(true) {
+                if workspace.is_none() {
+                    workspace = Some(find_workspace(&dir)?);
+                }
+                let Some(Some((root, ws))) = &workspace else {
+                    let msg = format!(
+                        "dependency `{key}` has `workspace = true` but no workspace root was found"
+                    );
+                    return Err(manifest_err(&manifest_path, msg));
+                };
+                let entry = ws
+                    .get("workspace")
+                    .and_then(|w| w.get("dependencies"))
+                    .and_then(|d| d.get(key))
+                    .ok_or_else(|| {
+                        let msg = format!("dependency `{key}` is not in [workspace.dependencies]");
+                        manifest_err(&root.join("Cargo.toml"), msg)
+                    })?;
+                match entry.get("path").and_then(Value::as_str) {
+                    Some(rel) => root.join(rel),
+                    None => continue,
+                }
+            } else {
+                continue;
+            };
+            stack.push(canonical(&path)?);
+        }
+        let krate = Crate {
+            dir,
+            manifest,
+            build,
+        };
+        if let Some(other) = crates.insert(name.clone(), krate) {
+            let msg = format!("package `{name}` also found at {}", other.dir.display());
+            return Err(manifest_err(&manifest_path, msg));
+        }
+    }
+    Ok(crates)
+}
+
+/// `(key, spec)` of `[dependencies]` and every `[target.*.dependencies]`.
+fn dependency_entries(manifest: &Table) -> impl Iterator<Item = (&String, &Value)> {
+    let targets = manifest
+        .get("target")
+        .and_then(Value::as_table)
+        .into_iter()
+        .flat_map(|t| t.values());
+    std::iter::once(manifest.get("dependencies"))
+        .chain(targets.map(|t| t.get("dependencies")))
+        .flatten()
+        .filter_map(Value::as_table)
+        .flat_map(|deps| deps.iter())
+}
+
+/// Every file under `dir`, as (relative path with `/` separators, absolute path).
+fn src_files(dir: &Path, rel: &str, out: &mut Vec<(String, PathBuf)>) -> Result<(), Error> {
+    for entry in fs::read_dir(dir).map_err(io_err(dir))? {
+        let entry = entry.map_err(io_err(dir))?;
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let rel = if rel.is_empty() {
+            name
+        } else {
+            format!("{rel}/{name}")
+        };
+        if fs::metadata(&path).map_err(io_err(&path))?.is_dir() {
+            src_files(&path, &rel, out)?;
+        } else {
+            out.push((rel, path));
+        }
+    }
+    Ok(())
+}
+
+struct LockPackage {
+    name: String,
+    version: String,
+    source: Option<String>,
+    checksum: Option<String>,
+    dependencies: Vec<String>,
+}
+
+/// `name version checksum-or-source` of every registry package reachable in the lock graph
+/// from the path packages named in `roots`.
+fn lock_closure<'a>(
+    lock_path: &Path,
+    roots: impl Iterator<Item = &'a String>,
+) -> Result<BTreeSet<String>, Error> {
+    let (_, lock) = read_toml(lock_path)?;
+    let field = |p: &Value, key: &str| p.get(key).and_then(Value::as_str).map(str::to_string);
+    let mut packages = Vec::new();
+    for p in lock
+        .get("package")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
+        let (Some(name), Some(version)) = (field(p, "name"), field(p, "version")) else {
+            return Err(manifest_err(
+                lock_path,
+                "[[package]] without name or version".into(),
+            ));
+        };
+        let dependencies = p
+            .get("dependencies")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten();
+        packages.push(LockPackage {
+            name,
+            version,
+            source: field(p, "source"),
+            checksum: field(p, "checksum"),
+            dependencies: dependencies
+                .filter_map(Value::as_str)
+                .map(str::to_string)
+                .collect(),
+        });
+    }
+
+    let roots: HashSet<&String> = roots.collect();
+    let mut stack: Vec<usize> = (0..packages.len())
+        .filter(|&i| packages[i].source.is_none() && roots.contains(&packages[i].name))
+        .collect();
+    let mut visited = vec![false; packages.len()];
+    let mut reached = BTreeSet::new();
+    while let Some(i) = stack.pop() {
+        if std::mem::replace(&mut visited[i], true) {
+            continue;
+        }
+        let p = &packages[i];
+        if let Some(source) = &p.source {
+            let id = p.checksum.as_ref().unwrap_or(source);
+            reached.insert(format!("{} {} {id}", p.name, p.version));
+        }
+        for dep in &p.dependencies {
+            // "name", "name version" or "name version (source)".
+            let mut parts = dep.splitn(3, ' ');
+            let name = parts.next().unwrap_or_default();
+            let version = parts.next();
+            let source = parts
+                .next()
+                .map(|s| s.trim_start_matches('(').trim_end_matches(')'));
+            stack.extend((0..packages.len()).filter(|&j| {
+                let q = &packages[j];
+                q.name == name
+                    && version.is_none_or(|v| q.version == v)
+                    && source.is_none_or(|s| q.source.as_deref() == Some(s))
+            }));
+        }
+    }
+    Ok(reached)
+}
