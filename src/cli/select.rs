@@ -27,7 +27,10 @@ pub fn select(pipeline: &Pipeline, selectors: &[String]) -> Result<Vec<bool>, Fa
         for (id, inst) in pipeline.instances.iter().enumerate() {
             let stage = &pipeline.stages[inst.stage].name;
             let hit = if sel.contains(['*', '?']) {
+                // A pattern without a level matches every level: `*/case3` takes `mesh/case3@L2`.
+                let unlevelled = inst.name.split('@').next().unwrap_or(&inst.name);
                 glob(sel.as_bytes(), inst.name.as_bytes())
+                    || (!sel.contains('@') && glob(sel.as_bytes(), unlevelled.as_bytes()))
             } else {
                 inst.name == *sel
                     || stage == sel

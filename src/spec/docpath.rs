@@ -150,12 +150,63 @@ const LOCATE_MARK: &str = "\u{0}mefi-locate";
 /// second YAML parser only for positions would be a second source of truth about the syntax.
 fn locate_in_text(text: &str, path: &[Seg]) -> Option<(usize, usize)> {
     let de = serde_yaml::Deserializer::from_str(text);
-    match Locate(path).deserialize(de) {
+    let value_at = match Locate(path).deserialize(de) {
         Err(e) if e.to_string().contains(LOCATE_MARK) => {
-            e.location().map(|l| (l.line(), l.column()))
+            let l = e.location()?;
+            byte_offset(text, l.line(), l.column())
         }
-        _ => None,
+        _ => return None,
+    };
+    // serde_yaml marks the value; a user looks for the key, which is written before it.
+    let at = match path.last() {
+        Some(Seg::Key(k)) => key_before(text, value_at, k).unwrap_or(value_at),
+        _ => value_at,
+    };
+    let before = &text[..at.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    Some((line, column))
+}
+
+/// Byte offset of a 1-based line and column (in characters).
+fn byte_offset(text: &str, line: usize, column: usize) -> usize {
+    let line_start: usize = text
+        .split_inclusive('\n')
+        .take(line.saturating_sub(1))
+        .map(str::len)
+        .sum();
+    let rest = &text[line_start.min(text.len())..];
+    line_start
+        + rest
+            .char_indices()
+            .nth(column.saturating_sub(1))
+            .map_or(rest.len(), |(i, _)| i)
+}
+
+/// Byte offset of the last `key:` (plain or quoted) that ends before `value_at`.
+fn key_before(text: &str, value_at: usize, key: &str) -> Option<usize> {
+    let head = text.get(..value_at)?;
+    let mut end = head.len();
+    while let Some(p) = head[..end].rfind(key) {
+        end = p;
+        let (start, after) = match (
+            p.checked_sub(1).map(|q| head.as_bytes()[q]),
+            head.as_bytes().get(p + key.len()),
+        ) {
+            (Some(q @ (b'"' | b'\'')), Some(c)) if *c == q => (p - 1, p + key.len() + 1),
+            _ => (p, p + key.len()),
+        };
+        let boundary = start == 0
+            || !head.as_bytes()[start - 1].is_ascii_alphanumeric()
+                && head.as_bytes()[start - 1] != b'_';
+        let colon = head[after..]
+            .trim_start_matches([' ', '\t'])
+            .starts_with(':');
+        if boundary && colon {
+            return Some(start);
+        }
     }
+    None
 }
 
 struct Locate<'p>(&'p [Seg]);
@@ -203,12 +254,7 @@ impl<'de> Visitor<'de> for Locate<'_> {
             return Err(de::Error::custom(LOCATE_MARK));
         };
         while let Some(key) = map.next_key::<serde_yaml::Value>()? {
-            let matches = match (first, &key) {
-                (Seg::Key(k), serde_yaml::Value::String(s)) => k == s,
-                (Seg::Key(k), serde_yaml::Value::Number(n)) => *k == n.to_string(),
-                _ => false,
-            };
-            if matches {
+            if key_matches(first, &key) {
                 map.next_value_seed(Locate(rest))?;
             } else {
                 map.next_value::<IgnoredAny>()?;
@@ -235,20 +281,28 @@ impl<'de> Visitor<'de> for Locate<'_> {
     }
 }
 
+fn key_matches(seg: &Seg, key: &serde_yaml::Value) -> bool {
+    match (seg, key) {
+        (Seg::Key(k), serde_yaml::Value::String(s)) => k == s,
+        (Seg::Key(k), serde_yaml::Value::Number(n)) => *k == n.to_string(),
+        _ => false,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn locates_nested_keys_and_sequence_items() {
-        let text = "study: x\nstages:\n  geometry:\n    kind: geometry\n    params:\n      radius_mm: 3\n      list: [1, 2, 3]\n";
+        let text = "study: x # ≤ not ASCII\nstages:\n  geometry:\n    kind: geometry\n    params:\n      radius_mm: 3\n      list: [1, 2, 3]\n";
         assert_eq!(
             locate_in_text(text, &DocPath::parse("stages.geometry.params.radius_mm").0),
-            Some((6, 18))
+            Some((6, 7))
         );
         assert_eq!(
             locate_in_text(text, &DocPath::parse("stages.geometry.kind").0),
-            Some((4, 11))
+            Some((4, 5))
         );
         assert_eq!(
             locate_in_text(text, &DocPath::parse("stages.geometry.params.list.2").0),
@@ -264,7 +318,7 @@ mod tests {
     fn falls_back_to_the_nearest_parent_and_to_origins() {
         let text = "a:\n  b: 1\n";
         let mut loc = Locator::new("p.yaml".into(), text.into());
-        assert_eq!(loc.locate(&DocPath::parse("a.b.c")), "p.yaml:2:6");
+        assert_eq!(loc.locate(&DocPath::parse("a.b.c")), "p.yaml:2:3");
         loc.set_origin(DocPath::parse("a.b"), Origin::Set("a.b=2".into()));
         assert_eq!(loc.locate(&DocPath::parse("a.b")), "--set a.b=2");
     }

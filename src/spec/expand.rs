@@ -127,7 +127,12 @@ pub(crate) fn refine(path: DocPath, message: &str) -> (DocPath, String, Option<S
             } else {
                 format!("one of: {}", allowed.join(", "))
             };
-            let path = if what == "key" { path.key(name) } else { path };
+            let ends_with_name = path.0.last() == Some(&Seg::Key(name.to_string()));
+            let path = if what == "key" && !ends_with_name {
+                path.key(name)
+            } else {
+                path
+            };
             return (path, format!("unknown {what} `{name}`"), Some(allowed));
         }
     }
@@ -506,7 +511,11 @@ pub(super) fn expand(
                         allowed: None,
                     }]
                 })
-                .and_then(|json| kind.check_params(json));
+                .and_then(|mut json| {
+                    // `10.0` for an integer parameter is 10, as `1` for a real one is 1.0.
+                    crate::digest::normalize_numbers(&mut json);
+                    kind.check_params(json)
+                });
             let params = match checked {
                 Ok(mut p) => {
                     crate::digest::normalize_numbers(&mut p);

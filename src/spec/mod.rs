@@ -112,10 +112,21 @@ pub fn load_str(
             Some(l) => format!("{label}:{}:{}", l.line(), l.column()),
             None => label.to_string(),
         };
+        let text = e.to_string();
+        // serde_yaml: "stages: duplicate entry with key \"a\" at line 3 column 3"
+        if let Some((path, rest)) = text.split_once(": duplicate entry with key ") {
+            let key = rest.split(" at line").next().unwrap_or(rest);
+            return SpecIssue {
+                location,
+                path: path.to_string(),
+                message: format!("duplicate key {key}"),
+                allowed: Some("each name at most once".into()),
+            };
+        }
         SpecIssue {
             location,
             path: String::new(),
-            message: format!("not valid YAML: {e}"),
+            message: format!("not valid YAML: {text}"),
             allowed: None,
         }
     })?;
