@@ -242,6 +242,7 @@ impl Stage for CommandStage {
             let _ = reader.read_to_end(&mut buf);
             buf
         });
+        let mut poll = Duration::from_micros(200);
         let status = loop {
             if let Some(status) = child.try_wait().map_err(|e| StageError::io(&out, e))? {
                 break status;
@@ -251,7 +252,9 @@ impl Stage for CommandStage {
                 let _ = child.wait();
                 return Err(StageError::Cancelled);
             }
-            std::thread::sleep(Duration::from_millis(5));
+            // Short programs finish within a millisecond or two; long ones are polled at 20 ms.
+            std::thread::sleep(poll);
+            poll = (poll * 2).min(Duration::from_millis(20));
         };
         let output = copier.join().unwrap_or_default();
         let _ = ctx.log_writer().write_all(&output);

@@ -102,6 +102,8 @@ enum Command {
     /// SELECTOR: an instance (`fibers/case3`, `valve_fsi/case1@L2`), a stage (`fibers`), a case
     /// (`case3`), or a glob over instance names (`'*/case3'`, `'geometry/*@L1'`).
     Run {
+        /// Instances to run, with what they need; none means all.
+        #[arg(value_name = "SELECTOR")]
         selectors: Vec<String>,
         #[command(flatten)]
         pipeline: PipelineArgs,
@@ -117,6 +119,8 @@ enum Command {
     },
     /// Say, per instance, whether it is fresh or will run, and why.
     Plan {
+        /// Instances to plan, with what they need; none means all.
+        #[arg(value_name = "SELECTOR")]
         selectors: Vec<String>,
         #[command(flatten)]
         pipeline: PipelineArgs,
@@ -143,6 +147,8 @@ enum Command {
         #[arg(long, value_enum, default_value = "text")]
         format: Format,
     },
+    /// List the stage kinds this binary knows, with what each does.
+    Kinds,
     /// Re-hash every artifact in the cache; move corrupt ones to `quarantine/`.
     Verify,
     /// Remove artifacts that no profile of the pipeline uses, and leftovers of killed runs.
@@ -264,6 +270,12 @@ pub fn main(registry: Registry) -> ExitCode {
             pipeline,
             format,
         } => inspect::show(&env, &instance, &pipeline, format),
+        Command::Kinds => {
+            for (kind, stage) in env.registry.iter() {
+                println!("{kind:<18} {}", stage.description());
+            }
+            Ok(0)
+        }
         Command::Verify => maintain::verify(&env),
         Command::Gc { dry_run } => maintain::gc(&env, dry_run),
     };

@@ -5,7 +5,7 @@ use super::{Executor, Job, JobInput, Outcome};
 use crate::digest::{StageKey, TreeDigest};
 use crate::plan::{PlanEntry, Resolver, Status};
 use crate::progress::Progress;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -91,6 +91,18 @@ pub fn run(
             state[id] = State::Waiting;
         }
     }
+    // Distinct upstream instances not yet done, per instance; an instance is ready at zero.
+    let mut missing: Vec<usize> = pipeline
+        .instances
+        .iter()
+        .map(|inst| {
+            let ups: BTreeSet<usize> = inst.inputs.values().flatten().copied().collect();
+            ups.iter().filter(|&&u| state[u] != State::Done).count()
+        })
+        .collect();
+    let mut ready: BTreeSet<usize> = (0..n)
+        .filter(|&id| state[id] == State::Waiting && missing[id] == 0)
+        .collect();
     let to_run = state.iter().filter(|s| **s == State::Waiting).count();
     progress.begin(to_run);
     let mut running = 0usize;
@@ -103,21 +115,12 @@ pub fn run(
             progress.note("interrupted: no new instances start; waiting for running ones to stop");
         }
         if cancel_seen.is_none() {
-            let ready: Vec<usize> = (0..n)
-                .filter(|&id| {
-                    state[id] == State::Waiting
-                        && pipeline.instances[id]
-                            .inputs
-                            .values()
-                            .flatten()
-                            .all(|&u| state[u] == State::Done)
-                })
-                .collect();
             let mut starting = ready.len().min(executor.capacity().saturating_sub(running));
-            for id in ready {
+            while let Some(&id) = ready.first() {
                 if running >= executor.capacity() {
                     break;
                 }
+                ready.remove(&id);
                 let inst = &pipeline.instances[id];
                 let kind = &pipeline.stages[inst.stage].kind;
                 let key = resolver.key(id, &trees).expect("inputs are done");
@@ -128,6 +131,7 @@ pub fn run(
                     // Early cutoff: the inputs were rebuilt with identical bytes.
                     state[id] = State::Done;
                     trees[id] = Some(m.tree_digest);
+                    release(id, &dependents, &mut missing, &state, &mut ready);
                     let _ = cache.write_record(&resolver.record(id, key, m.tree_digest, &trees));
                     report.reused.push(inst.name.clone());
                     progress.finished(&inst.name, "fresh (inputs unchanged)", None);
@@ -186,16 +190,7 @@ pub fn run(
             }
         }
         if running == 0 {
-            let more = cancel_seen.is_none()
-                && (0..n).any(|id| {
-                    state[id] == State::Waiting
-                        && pipeline.instances[id]
-                            .inputs
-                            .values()
-                            .flatten()
-                            .all(|&u| state[u] == State::Done)
-                });
-            if !more {
+            if cancel_seen.is_some() || ready.is_empty() {
                 break;
             }
             continue;
@@ -214,20 +209,15 @@ pub fn run(
         threads_in_use -= threads_of[id];
         let name = pipeline.instances[id].name.clone();
         let key = keys[id].expect("set at submit");
-        let done =
-            |tree: TreeDigest, trees: &mut Vec<Option<TreeDigest>>, state: &mut Vec<State>| {
-                state[id] = State::Done;
-                trees[id] = Some(tree);
-                let _ = cache.write_record(&resolver.record(id, key, tree, trees));
-            };
+        let mut finished_tree = None;
         match outcome {
             Outcome::Built { tree, wall_time_s } => {
-                done(tree, &mut trees, &mut state);
+                finished_tree = Some(tree);
                 progress.finished(&name, "built", Some(wall_time_s));
                 report.built.push((name, wall_time_s));
             }
             Outcome::Identical { tree, wall_time_s } => {
-                done(tree, &mut trees, &mut state);
+                finished_tree = Some(tree);
                 progress.finished(&name, "rebuilt, identical output", Some(wall_time_s));
                 report.built.push((name, wall_time_s));
             }
@@ -236,7 +226,7 @@ pub fn run(
                 old,
                 wall_time_s,
             } => {
-                done(tree, &mut trees, &mut state);
+                finished_tree = Some(tree);
                 progress.note(&format!(
                     "warning: {name} is not deterministic: forced rebuild gave {} instead of {}",
                     tree.short(),
@@ -247,7 +237,7 @@ pub fn run(
                 report.nondeterministic.push(name);
             }
             Outcome::Reused { tree } => {
-                done(tree, &mut trees, &mut state);
+                finished_tree = Some(tree);
                 progress.finished(&name, "built by another mefi process", None);
                 report.reused.push(name);
             }
@@ -271,8 +261,30 @@ pub fn run(
                 progress.finished(&name, "cancelled", None);
             }
         }
+        if let Some(tree) = finished_tree {
+            state[id] = State::Done;
+            trees[id] = Some(tree);
+            release(id, &dependents, &mut missing, &state, &mut ready);
+            let _ = cache.write_record(&resolver.record(id, key, tree, &trees));
+        }
     }
     progress.end();
     report.wall_time_s = start.elapsed().as_secs_f64();
     report
+}
+
+/// `id` is done: its waiting dependents with no other missing input become ready.
+fn release(
+    id: usize,
+    dependents: &[Vec<usize>],
+    missing: &mut [usize],
+    state: &[State],
+    ready: &mut BTreeSet<usize>,
+) {
+    for &d in &dependents[id] {
+        missing[d] -= 1;
+        if missing[d] == 0 && state[d] == State::Waiting {
+            ready.insert(d);
+        }
+    }
 }
