@@ -7,13 +7,70 @@ description: >
   How the shape of the left ventricle changes the flow through the aortic valve and the loads on
   its leaflets: five remodelled LV geometries (Table 1) and a uniform-inlet baseline.
 levels: [1, 2, 3, 4]
+# Each case's LV is given by its clinical measurements, copied from ../shared/study/targets.yaml
+# (Table 1); the LVOT radius and inclination are our per-case choices (Table 1 does not list
+# them): case 3 varies the radius, case 4 the inclination, case 5 both.
 cases:
-  case1: {}   # concentric hypertrophy (thick wall, near-normal cavity)
-  case2: {}   # elongated ventricle (longitudinal change)
-  case3: {}   # modified LV outflow-tract radius
-  case4: {}   # inclined outflow tract
-  case5: {}   # combined remodeling (dilated, thinner wall)
+  case1:   # concentric hypertrophy (thick wall, near-normal cavity)
+    geometry:
+      lv:
+        clinical:
+          {edv_ml: 117.3, long_axis_mm: 74.2, lvid_mm: 54.4, mass_g: 144.0,
+           wt_avg_mm: 6.2, wt_min_mm: 3.3, wt_max_mm: 8.4,
+           pwt_avg_mm: 6.2, pwt_min_mm: 5.0, pwt_max_mm: 7.3, rvwt_avg_mm: 5.0, rvwt_min_mm: 3.3, rvwt_max_mm: 6.5,
+           ist_min_mm: 5.3, ist_max_mm: 8.3, rwts_avg_mm: 6.9}
+  case2:   # elongated ventricle (longitudinal change)
+    geometry:
+      lv:
+        clinical:
+          {edv_ml: 122.5, long_axis_mm: 74.8, lvid_mm: 54.4, mass_g: 223.8,
+           wt_avg_mm: 9.3, wt_min_mm: 4.8, wt_max_mm: 12.1,
+           pwt_avg_mm: 8.4, pwt_min_mm: 4.8, pwt_max_mm: 11.0, rvwt_avg_mm: 7.1, rvwt_min_mm: 4.8, rvwt_max_mm: 10.1,
+           ist_min_mm: 4.8, ist_max_mm: 12.1, rwts_avg_mm: 9.3}
+  case3:   # modified LV outflow-tract radius
+    geometry:
+      lvot_radius_mm: 9.0
+      lv:
+        clinical:
+          {edv_ml: 83.2, long_axis_mm: 77.9, lvid_mm: 50.0, mass_g: 140.4,
+           wt_avg_mm: 9.1, wt_min_mm: 4.5, wt_max_mm: 11.7,
+           pwt_avg_mm: 8.7, pwt_min_mm: 5.3, pwt_max_mm: 10.2, rvwt_avg_mm: 6.9, rvwt_min_mm: 4.4, rvwt_max_mm: 9.4,
+           ist_min_mm: 4.7, ist_max_mm: 11.4, rwts_avg_mm: 8.6}
+  case4:   # inclined outflow tract
+    geometry:
+      lvot_inclination_deg: 25.0
+      lv:
+        clinical:
+          {edv_ml: 117.5, long_axis_mm: 84.6, lvid_mm: 54.4, mass_g: 144.6,
+           wt_avg_mm: 6.7, wt_min_mm: 3.4, wt_max_mm: 8.6,
+           pwt_avg_mm: 6.6, pwt_min_mm: 5.2, pwt_max_mm: 7.6, rvwt_avg_mm: 5.2, rvwt_min_mm: 3.5, rvwt_max_mm: 6.8,
+           ist_min_mm: 5.6, ist_max_mm: 8.7, rwts_avg_mm: 7.1}
+  case5:   # combined remodeling (dilated, thinner wall)
+    geometry:
+      lvot_radius_mm: 10.0
+      lvot_inclination_deg: 20.0
+      lv:
+        clinical:
+          {edv_ml: 157.5, long_axis_mm: 86.1, lvid_mm: 62.4, mass_g: 164.1,
+           wt_avg_mm: 6.5, wt_min_mm: 4.0, wt_max_mm: 8.8,
+           pwt_avg_mm: 7.7, pwt_min_mm: 4.2, pwt_max_mm: 9.4, rvwt_avg_mm: 5.4, rvwt_min_mm: 4.0, rvwt_max_mm: 8.5,
+           ist_min_mm: 4.3, ist_max_mm: 9.1, rwts_avg_mm: 6.5}
 stages:
+  geometry:
+    kind: geometry
+    description: >
+      LV from the clinical measurements (sections fitted to EDV, long axis, LVID, wall thickness),
+      LVOT, aortic root with three leaflets; meshes at each level (level 4 ≈ 254k tetrahedra).
+    over: [cases, levels]
+    params:
+      lv:
+        clinical: {edv_ml: 117.3, long_axis_mm: 74.2, lvid_mm: 54.4, wt_avg_mm: 6.2, wt_min_mm: 3.3, wt_max_mm: 8.4}
+      lvot_radius_mm: 11.0
+      lvot_inclination_deg: 10.0
+      lvot_length_mm: 12.0
+      root: {annulus_radius_mm: 12.0, sinus_bulge_mm: 4.5, sinus_height_mm: 18.0, stj_radius_mm: 13.0, ascending_length_mm: 30.0}
+      leaflets: {coaptation_height_mm: 14.0, commissure_height_mm: 16.0, belly_shape: 3.0, attachment_shape: 4.0, thickness_mm: 0.5, coaptation_gap_mm: 0.6}
+      mesh: {lv_cube_cells: [8, 16, 28, 42], lv_wall_layers: [2, 4, 6, 8], lvot_rows: [3, 6, 10, 14]}
   study_targets:
     kind: command
     description: >

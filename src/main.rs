@@ -1,7 +1,7 @@
 //! The `mefi` binary: the runner with every stage kind of the study registered.
 
 fn main() -> std::process::ExitCode {
-    // Stage crates register here as they land (geometry, fibers, ...).
-    let registry = mefi::Registry::with_builtins();
+    let mut registry = mefi::Registry::with_builtins();
+    registry.register(mefi_geometry::GeometryStage);
     mefi::cli::main(registry)
 }

@@ -1,0 +1,147 @@
+//! Tests of the predicates in `predicates.rs`.
+
+use super::*;
+use crate::fixtures::icosphere;
+
+const T: [Point; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+fn both(a: [Point; 3], b: [Point; 3]) -> bool {
+    let r = triangles_intersect(a, b);
+    assert_eq!(r, triangles_intersect(b, a), "symmetric");
+    assert_eq!(
+        r,
+        triangles_intersect([a[1], a[2], a[0]], [b[2], b[1], b[0]])
+    );
+    r
+}
+
+#[test]
+fn ray_hits_misses_and_parameter() {
+    let down = [0.0, 0.0, -1.0];
+    let t = ray_triangle([0.25, 0.25, 2.0], down, T).unwrap();
+    assert!((t - 2.0).abs() < 1e-15);
+    // Non-normalised direction: t is in units of |dir|.
+    let t = ray_triangle([0.25, 0.25, 2.0], [0.0, 0.0, -4.0], T).unwrap();
+    assert!((t - 0.5).abs() < 1e-15);
+    // Back face is hit too.
+    assert!(ray_triangle([0.25, 0.25, -2.0], [0.0, 0.0, 1.0], T).is_some());
+    assert_eq!(
+        ray_triangle([0.25, 0.25, 2.0], [0.0, 0.0, 1.0], T),
+        None,
+        "behind"
+    );
+    assert_eq!(ray_triangle([0.8, 0.8, 2.0], down, T), None, "outside");
+    assert_eq!(
+        ray_triangle([0.2, 0.2, 0.5], [1.0, 0.0, 0.0], T),
+        None,
+        "parallel"
+    );
+    assert_eq!(
+        ray_triangle([0.2, 0.2, 0.5], [0.0; 3], T),
+        None,
+        "no direction"
+    );
+}
+
+#[test]
+fn crossing_triangles_intersect() {
+    let b = [[0.2, 0.2, -1.0], [0.3, 0.2, 1.0], [0.25, 0.5, 1.0]];
+    assert!(both(T, b));
+    // A vertical triangle whose tip touches the hypotenuse at (0.5, 0.5, 0).
+    let c = [[0.5, 0.5, -1.0], [0.5, 0.5, 1.0], [2.0, 2.0, 0.0]];
+    assert!(both(T, c));
+}
+
+#[test]
+fn separated_triangles_do_not_intersect() {
+    let above = T.map(|p| [p[0], p[1], p[2] + 0.1]);
+    assert!(!both(T, above));
+    // Crosses T's plane but outside T.
+    let beside = [[2.0, 2.0, -1.0], [2.5, 2.0, 1.0], [2.0, 2.5, 1.0]];
+    assert!(!both(T, beside));
+    // Crosses T's plane along a line that misses T, close to its hypotenuse.
+    let near = [[0.51, 0.51, -1.0], [0.51, 0.51, 1.0], [2.0, 2.0, 0.0]];
+    assert!(!both(T, near));
+}
+
+#[test]
+fn coplanar_triangles() {
+    let overlapping = T.map(|p| [p[0] + 0.3, p[1] + 0.3, 0.0]);
+    assert!(both(T, overlapping));
+    let contained = [[0.1, 0.1, 0.0], [0.2, 0.1, 0.0], [0.1, 0.2, 0.0]];
+    assert!(both(T, contained));
+    let separated = T.map(|p| [p[0] + 1.1, p[1], 0.0]);
+    assert!(!both(T, separated));
+    let across_hypotenuse = [[0.6, 0.6, 0.0], [1.0, 0.6, 0.0], [0.6, 1.0, 0.0]];
+    assert!(!both(T, across_hypotenuse));
+}
+
+#[test]
+fn touching_triangles_count_as_intersecting() {
+    let shared_vertex = [[0.0, 0.0, 0.0], [-1.0, 0.0, 1.0], [0.0, -1.0, 1.0]];
+    assert!(both(T, shared_vertex));
+    let shared_edge = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, -1.0, 1.0]];
+    assert!(both(T, shared_edge));
+    let degenerate = [[0.1, 0.1, -1.0], [0.1, 0.1, 1.0], [0.1, 0.1, 0.0]];
+    assert!(!both(T, degenerate), "zero-area triangles never intersect");
+}
+
+fn brute_force(a: &TriMesh, b: &TriMesh) -> Option<(usize, usize)> {
+    let c = |m: &TriMesh, i: usize| m.tris[i].map(|v| m.nodes[v as usize]);
+    (0..a.tris.len()).find_map(|i| {
+        (0..b.tris.len())
+            .find(|&j| triangles_intersect(c(a, i), c(b, j)))
+            .map(|j| (i, j))
+    })
+}
+
+fn shifted(m: &TriMesh, d: Point) -> TriMesh {
+    let mut m = m.clone();
+    m.nodes
+        .iter_mut()
+        .for_each(|p| *p = [p[0] + d[0], p[1] + d[1], p[2] + d[2]]);
+    m
+}
+
+#[test]
+fn surfaces_intersect_finds_first_pair_or_none() {
+    let a = icosphere(3, 1.0);
+    let far = shifted(&icosphere(2, 0.8), [2.5, 0.0, 0.0]);
+    assert_eq!(surfaces_intersect(&a, &far), None);
+    let inside = icosphere(2, 0.5);
+    assert_eq!(
+        surfaces_intersect(&a, &inside),
+        None,
+        "nested, not touching"
+    );
+    for d in [[1.5, 0.0, 0.0], [0.3, -1.2, 0.9], [0.0, 0.0, -1.7]] {
+        let b = shifted(&icosphere(2, 0.8), d);
+        let found = surfaces_intersect(&a, &b);
+        assert!(found.is_some());
+        assert_eq!(found, brute_force(&a, &b), "shift {d:?}");
+    }
+}
+
+#[test]
+fn surfaces_intersect_finds_a_planted_triangle() {
+    let a = icosphere(3, 1.0);
+    // A small triangle straddling the sphere near (0, 0, 1).
+    let planted = TriMesh {
+        nodes: vec![[0.0, 0.0, 0.95], [0.01, 0.0, 1.05], [0.0, 0.01, 1.05]],
+        tris: vec![[0, 1, 2]],
+        tri_tags: vec![1],
+        ..Default::default()
+    };
+    let mut b = shifted(&icosphere(1, 0.3), [5.0, 5.0, 5.0]);
+    let n = b.nodes.len() as u32;
+    b.nodes.extend(planted.nodes.iter());
+    b.tris.push([n, n + 1, n + 2]);
+    let (i, j) = surfaces_intersect(&a, &b).unwrap();
+    assert_eq!(j, b.tris.len() - 1);
+    assert_eq!(Some((i, j)), brute_force(&a, &b));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    assert_eq!(pool.install(|| surfaces_intersect(&a, &b)), Some((i, j)));
+}
