@@ -231,3 +231,35 @@ fn the_stage_writes_meshes_that_load_back_and_vtu_for_paraview() {
     let stack: SectionStack = serde_json::from_str(&text).expect("sections parse");
     LvSurfaces::new(&stack).expect("fitted sections are valid");
 }
+
+#[test]
+fn the_stage_vtu_files_parse_with_an_independent_reader() {
+    // vtkio (a separate VTK implementation) must read what ParaView will be given.
+    let mut p = common::case_params("case4", &common::lvot_of("case4"));
+    p.write_vtu = true;
+    let dir = tempfile::tempdir().expect("temp dir");
+    common::run(&p, 1, dir.path());
+    let myocardium = mefi_mesh::load_tet_mesh(dir.path(), "myocardium").expect("loads");
+    for (file, points) in [
+        ("myocardium.vtu", myocardium.nodes.len()),
+        ("cavity.vtu", 0),
+        ("leaflets.vtu", 0),
+        ("root_lumen.vtu", 0),
+    ] {
+        let vtk =
+            vtkio::Vtk::import(dir.path().join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let vtkio::model::DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+            panic!("{file}: not an unstructured grid");
+        };
+        let vtkio::model::Piece::Inline(piece) = &pieces[0] else {
+            panic!("{file}: not inline");
+        };
+        assert!(piece.num_points() > 0, "{file}");
+        if points > 0 {
+            assert_eq!(piece.num_points(), points, "{file}");
+            assert_eq!(piece.cells.types.len(), myocardium.tets.len());
+            let names: Vec<&str> = piece.data.point.iter().map(|a| a.name()).collect();
+            assert!(names.contains(&"wall_thickness_mm"), "{names:?}");
+        }
+    }
+}
