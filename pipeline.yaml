@@ -78,6 +78,12 @@ stages:
       report. Editing targets.yaml reruns this and whatever reads it.
     params:
       argv: [cp, ../shared/study/targets.yaml, '{out}/targets.yaml']
+  metrics:
+    kind: metrics
+    description: every case's stage summaries as tables beside the paper's values (reports/tables/)
+    inputs:
+      targets: study_targets
+      geometry: {stage: geometry, across: [cases, levels]}
 profiles:
   smoke:
     description: the whole chain on the coarsest meshes, for tests and CI (under 2 minutes)

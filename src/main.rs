@@ -1,7 +1,8 @@
-//! The `mefi` binary: the runner with every stage kind of the study registered.
+//! The `mefi` binary: the runner with every stage kind of the study registered, and the report.
 
 fn main() -> std::process::ExitCode {
-    let mut registry = mefi::Registry::with_builtins();
+    let mut registry = mefi_runner::Registry::with_builtins();
     registry.register(mefi_geometry::GeometryStage);
-    mefi::cli::main(registry)
+    registry.register(mefi_metrics::MetricsStage);
+    mefi_runner::cli::main_with_report(registry, Some(&mefi_report::HtmlReport))
 }

@@ -229,9 +229,9 @@ impl Stage for Slow {
 }
 
 fn main() -> std::process::ExitCode {
-    let mut registry = mefi::Registry::with_builtins();
+    let mut registry = mefi_runner::Registry::with_builtins();
     registry.register(Text);
     registry.register(Count);
     registry.register(Slow);
-    mefi::cli::main(registry)
+    mefi_runner::cli::main(registry)
 }

@@ -241,6 +241,8 @@ impl Stage for GeometryStage {
             ts.regions[Region::Inferior as usize],
             [None; 3],
         );
+        // Table 1's regional septal mean, under its own name.
+        summary.insert("rwts_avg_mm", ts.regions[Region::Septal as usize].avg);
         summary.insert(
             "regions",
             "pwt = posterior (+x), rvwt = anterior (+y, RV-facing), ist = septal (−x, its avg compared with rwts), inferior (−y); 90° sectors about the section centre",

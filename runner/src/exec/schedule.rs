@@ -32,7 +32,7 @@ pub struct RunReport {
     /// meanwhile by another process.
     pub reused: Vec<String>,
     /// Fresh from the start.
-    pub fresh: usize,
+    pub fresh: Vec<String>,
     /// (name, message, log path).
     pub failed: Vec<(String, String, PathBuf)>,
     /// (name, the failed instance it depends on).
@@ -81,7 +81,7 @@ pub fn run(
             state[id] = State::Done;
             trees[id] = entry.tree;
             keys[id] = entry.key;
-            report.fresh += 1;
+            report.fresh.push(pipeline.instances[id].name.clone());
             if entry.record_outdated
                 && let (Some(k), Some(t)) = (entry.key, entry.tree)
             {

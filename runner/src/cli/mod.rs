@@ -7,6 +7,7 @@ mod select;
 
 use crate::progress::Verbosity;
 use crate::registry::Registry;
+use crate::report::ReportWriter;
 use crate::spec::{LoadOptions, Pipeline, SpecErrors};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -64,6 +65,9 @@ struct Global {
     /// The cache folder [default: `cache/` beside the pipeline file].
     #[arg(long, global = true, env = "MEFI_CACHE", value_name = "DIR")]
     cache: Option<PathBuf>,
+    /// Where the report goes [default: `reports/` beside the pipeline file].
+    #[arg(long, global = true, value_name = "DIR")]
+    reports: Option<PathBuf>,
     /// Print only failures and the final summary.
     #[arg(short, long, global = true, conflicts_with = "verbose")]
     quiet: bool,
@@ -147,6 +151,11 @@ enum Command {
         #[arg(long, value_enum, default_value = "text")]
         format: Format,
     },
+    /// Rebuild `reports/` (index.html, summary.md, tables) from the cache, running nothing.
+    Report {
+        #[command(flatten)]
+        pipeline: PipelineArgs,
+    },
     /// List the stage kinds this binary knows, with what each does.
     Kinds,
     /// Re-hash every artifact in the cache; move corrupt ones to `quarantine/`.
@@ -187,14 +196,16 @@ impl From<SpecErrors> for Failure {
 }
 
 /// Context shared by the subcommands.
-pub(crate) struct Env {
+pub(crate) struct Env<'w> {
     pub registry: Registry,
     pub file: PathBuf,
     pub cache_dir: PathBuf,
+    pub reports_dir: PathBuf,
     pub verbosity: Verbosity,
+    pub writer: Option<&'w dyn ReportWriter>,
 }
 
-impl Env {
+impl Env<'_> {
     pub fn load(&self, args: &PipelineArgs) -> Result<Pipeline, Failure> {
         self.load_profile(args.profile.clone(), args.set.clone())
     }
@@ -218,15 +229,20 @@ impl Env {
     }
 }
 
-fn default_cache_dir(file: &Path) -> PathBuf {
+fn beside(file: &Path, name: &str) -> PathBuf {
     file.parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."))
-        .join("cache")
+        .join(name)
 }
 
-/// Runs the CLI with the given stage kinds (plus the built-ins).
+/// Runs the CLI with the given stage kinds (plus the built-ins) and no report writer.
 pub fn main(registry: Registry) -> ExitCode {
+    main_with_report(registry, None)
+}
+
+/// Runs the CLI; `writer` writes `reports/` after each run and on `mefi report`.
+pub fn main_with_report(registry: Registry, writer: Option<&dyn ReportWriter>) -> ExitCode {
     let cli = Cli::parse();
     std::panic::set_hook(crate::exec::panic_hook());
     let verbosity = if cli.global.quiet {
@@ -242,9 +258,15 @@ pub fn main(registry: Registry) -> ExitCode {
             .global
             .cache
             .clone()
-            .unwrap_or_else(|| default_cache_dir(&cli.global.file)),
+            .unwrap_or_else(|| beside(&cli.global.file, "cache")),
+        reports_dir: cli
+            .global
+            .reports
+            .clone()
+            .unwrap_or_else(|| beside(&cli.global.file, "reports")),
         file: cli.global.file.clone(),
         verbosity,
+        writer,
     };
     let result = match cli.command {
         Command::Run {
@@ -270,6 +292,7 @@ pub fn main(registry: Registry) -> ExitCode {
             pipeline,
             format,
         } => inspect::show(&env, &instance, &pipeline, format),
+        Command::Report { pipeline } => run::report(&env, &pipeline),
         Command::Kinds => {
             for (kind, stage) in env.registry.iter() {
                 println!("{kind:<18} {}", stage.description());

@@ -15,6 +15,7 @@ pub mod exec;
 pub mod plan;
 pub mod progress;
 pub mod registry;
+pub mod report;
 pub mod spec;
 
 pub use registry::Registry;

@@ -5,6 +5,7 @@ use super::{Env, Failure, Format, PipelineArgs, exit};
 use crate::exec::{self, LocalExecutor, RunOptions};
 use crate::plan::{Resolver, Status};
 use crate::progress::{self, Verbosity};
+use crate::report::{LastRun, ReportInput};
 use serde::Serialize;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -195,7 +196,7 @@ pub(super) fn run(
             "done"
         },
         report.built.len(),
-        report.fresh,
+        report.fresh.len(),
         report.reused.len(),
         report.failed.len(),
         report.skipped.len(),
@@ -207,11 +208,85 @@ pub(super) fn run(
     for (name, because) in &report.skipped {
         eprintln!("skipped {name}: its input {because} failed");
     }
+    if let Err(e) = LastRun::from_report(&pipeline, &report).save(&cache) {
+        eprintln!(
+            "warning: cannot record the run in {}: {e}",
+            LastRun::path(&cache).display()
+        );
+    }
+    let report_failed = if report.cancelled {
+        false
+    } else {
+        write_report(env, &pipeline, &cache).is_err()
+    };
     if report.cancelled {
         Ok(exit::INTERRUPTED)
     } else if !report.failed.is_empty() {
         Ok(exit::STAGE_FAILED)
+    } else if report_failed {
+        Ok(exit::ENVIRONMENT)
     } else {
         Ok(0)
     }
+}
+
+/// Plans again and writes the report, if this binary has a writer. Prints where it went.
+fn write_report(
+    env: &Env,
+    pipeline: &crate::spec::Pipeline,
+    cache: &crate::cache::Cache,
+) -> Result<Vec<String>, Failure> {
+    let Some(writer) = env.writer else {
+        return Ok(Vec::new());
+    };
+    let resolver = Resolver::new(pipeline, cache, &env.registry)?;
+    let plan = resolver.plan(&vec![false; pipeline.instances.len()]);
+    let stale: Vec<String> = plan
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.status == Status::Run)
+        .map(|(id, _)| pipeline.instances[id].name.clone())
+        .collect();
+    let input = ReportInput {
+        pipeline,
+        cache,
+        registry: &env.registry,
+        plan: &plan,
+        last_run: LastRun::load(cache),
+        out_dir: &env.reports_dir,
+    };
+    match writer.write(&input) {
+        Ok(out) => {
+            if env.verbosity > Verbosity::Quiet {
+                eprintln!("report: {}", out.index.display());
+            }
+            Ok(stale)
+        }
+        Err(e) => {
+            eprintln!(
+                "error: cannot write the report in {}: {e}",
+                env.reports_dir.display()
+            );
+            Err(Failure::env(e))
+        }
+    }
+}
+
+pub(super) fn report(env: &Env, args: &PipelineArgs) -> Result<u8, Failure> {
+    if env.writer.is_none() {
+        return Err(Failure::invalid("this build of mefi has no report writer"));
+    }
+    let pipeline = env.load(args)?;
+    let cache = env.open_cache()?;
+    let stale = write_report(env, &pipeline, &cache)?;
+    if stale.is_empty() {
+        eprintln!("every instance is in the cache and fresh");
+    } else {
+        eprintln!(
+            "{} instance(s) missing or stale (their sections say so; `mefi run` builds them): {}",
+            stale.len(),
+            stale.join(", ")
+        );
+    }
+    Ok(0)
 }

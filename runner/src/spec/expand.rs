@@ -37,6 +37,8 @@ pub struct Instance {
     pub inputs: BTreeMap<String, Vec<InstanceId>>,
     /// The `--set` arguments that touched this instance's stage or case parameters.
     pub overrides: Vec<String>,
+    /// Dotted parameter keys this instance's case overrides (`cases.CASE.STAGE...`).
+    pub case_params: Vec<String>,
 }
 
 /// A checked, expanded pipeline.
@@ -530,6 +532,10 @@ pub(super) fn expand(
                     continue;
                 }
             };
+            let mut case_param_keys = Vec::new();
+            if let Some(ov) = case_override {
+                leaf_keys(ov, "", &mut case_param_keys);
+            }
             let touched: Vec<String> = overrides
                 .iter()
                 .filter(|o| {
@@ -597,6 +603,7 @@ pub(super) fn expand(
                     params: params.clone(),
                     inputs,
                     overrides: touched.clone(),
+                    case_params: case_param_keys.clone(),
                 });
             }
         }
@@ -622,6 +629,28 @@ pub(super) fn expand(
         overrides,
         by_name,
     })
+}
+
+/// Dotted paths of the leaves of a mapping (a sequence or scalar is a leaf).
+fn leaf_keys(v: &serde_yaml::Value, prefix: &str, out: &mut Vec<String>) {
+    match v {
+        serde_yaml::Value::Mapping(m) if !m.is_empty() => {
+            for (k, x) in m {
+                let k = k
+                    .as_str()
+                    .map(str::to_string)
+                    .unwrap_or_else(|| format!("{k:?}"));
+                let p = if prefix.is_empty() {
+                    k
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                leaf_keys(x, &p, out);
+            }
+        }
+        _ if !prefix.is_empty() => out.push(prefix.to_string()),
+        _ => {}
+    }
 }
 
 /// Converts parameters to JSON, refusing what JSON cannot hold (non-finite numbers, tags,

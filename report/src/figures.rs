@@ -1,0 +1,367 @@
+//! The figures, drawn with plotters into SVG strings (inline in the page).
+
+use crate::collect::Data;
+use plotters::prelude::*;
+use polars::prelude::*;
+
+/// One figure: an id, a caption and the SVG markup.
+pub struct Figure {
+    pub id: String,
+    pub caption: String,
+    pub svg: String,
+}
+
+type Res<T> = Result<T, String>;
+
+/// One column of optional numbers.
+type Column64 = Vec<Option<f64>>;
+
+fn e<E: std::fmt::Display>(err: E) -> String {
+    format!("drawing a figure: {err}")
+}
+
+pub fn col_f64(frame: &DataFrame, name: &str) -> Vec<Option<f64>> {
+    frame
+        .column(name)
+        .ok()
+        .and_then(|c| {
+            c.f64()
+                .ok()
+                .map(|ca| (0..ca.len()).map(|i| ca.get(i)).collect())
+        })
+        .unwrap_or_else(|| vec![None; frame.height()])
+}
+
+pub fn col_str(frame: &DataFrame, name: &str) -> Vec<Option<String>> {
+    frame
+        .column(name)
+        .ok()
+        .and_then(|c| {
+            c.str().ok().map(|ca| {
+                (0..ca.len())
+                    .map(|i| ca.get(i).map(str::to_string))
+                    .collect()
+            })
+        })
+        .unwrap_or_else(|| vec![None; frame.height()])
+}
+
+const OURS: RGBColor = RGBColor(31, 119, 180);
+const PAPER: RGBColor = RGBColor(255, 127, 14);
+const EPI: RGBColor = RGBColor(214, 39, 40);
+
+/// All figures the data allows.
+pub fn all(data: &Data) -> Res<Vec<Figure>> {
+    let mut figures = Vec::new();
+    for case in &data.cases {
+        if let Some(f) = sections_figure(data, case)? {
+            figures.push(f);
+        }
+    }
+    if let Some(t) = data.tables.iter().find(|t| t.name == "geometry_cases") {
+        figures.push(bars(
+            &t.frame,
+            "wall_thickness",
+            "Wall thickness (mm) per case: ours (blue) against Table 1 (orange): whole wall, posterior, anterior (RV-facing), septal",
+            &["wt_avg_mm", "pwt_avg_mm", "rvwt_avg_mm", "rwts_avg_mm"],
+        )?);
+        for (key, label) in [
+            ("edv_ml", "EDV (mL)"),
+            ("long_axis_mm", "long axis (mm)"),
+            ("lvid_mm", "LVID (mm)"),
+            ("mass_g", "myocardial mass (g)"),
+        ] {
+            figures.push(bars(
+                &t.frame,
+                &format!("table1_{key}"),
+                &format!("{label}: ours (blue) against Table 1 (orange)"),
+                &[key],
+            )?);
+        }
+    }
+    if let Some(t) = data.tables.iter().find(|t| t.name == "geometry_instances") {
+        figures.push(levels_figure(
+            &t.frame,
+            "tets",
+            "LV mesh size per level (tetrahedra)",
+            true,
+        )?);
+        figures.push(levels_figure(
+            &t.frame,
+            "quality_min",
+            "LV mesh quality per level (minimum mean-ratio η; 1 = regular)",
+            false,
+        )?);
+    }
+    Ok(figures)
+}
+
+/// Long-axis profiles of the endocardium and epicardium from a case's fitted sections.
+fn sections_figure(data: &Data, case: &str) -> Res<Option<Figure>> {
+    let Some(row) = data
+        .instances
+        .iter()
+        .filter(|r| r.kind == "geometry" && r.case.as_deref() == Some(case) && r.fresh)
+        .max_by_key(|r| r.level)
+    else {
+        return Ok(None);
+    };
+    let Some(dir) = &row.dir else { return Ok(None) };
+    let Some(stack) =
+        mefi_runner::cache::read_json::<serde_json::Value>(&dir.join("sections.json"))
+    else {
+        return Ok(None);
+    };
+    let sections = stack["sections"].as_array().cloned().unwrap_or_default();
+    let num = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or(0.0);
+    // Extent of an ellipse along x (axis 0) or y (axis 1): centre ± √(a²cos²φ + b²sin²φ).
+    let extent = |e: &serde_json::Value, axis: usize| -> (f64, f64) {
+        let (a, b, phi) = (
+            num(e, "a_mm"),
+            num(e, "b_mm"),
+            num(e, "rotation_deg").to_radians(),
+        );
+        let (c, h) = if axis == 0 {
+            (
+                num(e, "cx_mm"),
+                ((a * phi.cos()).powi(2) + (b * phi.sin()).powi(2)).sqrt(),
+            )
+        } else {
+            (
+                num(e, "cy_mm"),
+                ((a * phi.sin()).powi(2) + (b * phi.cos()).powi(2)).sqrt(),
+            )
+        };
+        (c - h, c + h)
+    };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(e)?;
+        let panels = root.split_evenly((1, 2));
+        for (axis, area) in panels.iter().enumerate() {
+            let label = if axis == 0 {
+                "septal (−x) — posterior (+x), mm"
+            } else {
+                "inferior (−y) — anterior (+y), mm"
+            };
+            let z_apex = num(&stack, "apex_epi_z_mm");
+            let r = sections
+                .iter()
+                .map(|s| {
+                    extent(&s["epi"], axis)
+                        .1
+                        .abs()
+                        .max(extent(&s["epi"], axis).0.abs())
+                })
+                .fold(10.0, f64::max);
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!(
+                        "{case}: {}",
+                        if axis == 0 {
+                            "x–z profile"
+                        } else {
+                            "y–z profile"
+                        }
+                    ),
+                    ("sans-serif", 15),
+                )
+                .margin(8)
+                .x_label_area_size(32)
+                .y_label_area_size(40)
+                .build_cartesian_2d(-r * 1.1..r * 1.1, z_apex * 1.05..5.0)
+                .map_err(e)?;
+            chart
+                .configure_mesh()
+                .x_desc(label)
+                .y_desc("z (mm)")
+                .draw()
+                .map_err(e)?;
+            for (which, apex_key, color) in [
+                ("endo", "apex_endo_z_mm", OURS),
+                ("epi", "apex_epi_z_mm", EPI),
+            ] {
+                let apex = num(&stack, apex_key);
+                for side in [0, 1] {
+                    let pts: Vec<(f64, f64)> = std::iter::once((0.0, apex))
+                        .chain(sections.iter().map(|s| {
+                            let (lo, hi) = extent(&s[which], axis);
+                            (if side == 0 { lo } else { hi }, num(s, "z_mm"))
+                        }))
+                        .collect();
+                    let series = chart
+                        .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                        .map_err(e)?;
+                    if side == 0 {
+                        series.label(which).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                        });
+                    }
+                    chart
+                        .draw_series(
+                            pts.iter()
+                                .skip(1)
+                                .map(|&p| Circle::new(p, 2, color.filled())),
+                        )
+                        .map_err(e)?;
+                }
+            }
+            chart
+                .configure_series_labels()
+                .border_style(BLACK)
+                .background_style(WHITE)
+                .draw()
+                .map_err(e)?;
+        }
+        root.present().map_err(e)?;
+    }
+    Ok(Some(Figure {
+        id: format!("sections_{case}"),
+        caption: format!(
+            "{case}: endocardial (blue) and epicardial (red) section contours along the long axis, from the fitted sections ({})",
+            row.name
+        ),
+        svg,
+    }))
+}
+
+/// Grouped bars per case: ours and the paper's for each key.
+fn bars(frame: &DataFrame, id: &str, caption: &str, keys: &[&str]) -> Res<Figure> {
+    let cases: Vec<String> = col_str(frame, "case")
+        .into_iter()
+        .map(Option::unwrap_or_default)
+        .collect();
+    // (ours, the paper's) per key.
+    let series: Vec<[Column64; 2]> = keys
+        .iter()
+        .map(|k| [col_f64(frame, k), col_f64(frame, &format!("{k}_paper"))])
+        .collect();
+    let top = series
+        .iter()
+        .flat_map(|[a, b]| a.iter().chain(b.iter()).flatten().copied())
+        .fold(1.0_f64, f64::max)
+        * 1.15;
+    let groups = keys.len() * 2;
+    let width = 0.8 / groups as f64;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 320)).into_drawing_area();
+        root.fill(&WHITE).map_err(e)?;
+        let names = cases.clone();
+        let mut chart = ChartBuilder::on(&root)
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(45)
+            .build_cartesian_2d(-0.5..cases.len() as f64 - 0.5, 0.0..top)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(cases.len().max(1))
+            .x_label_formatter(&|x| {
+                names
+                    .get(x.round().max(0.0) as usize)
+                    .cloned()
+                    .unwrap_or_default()
+            })
+            .y_desc(keys.join(", "))
+            .draw()
+            .map_err(e)?;
+        for (ci, _) in cases.iter().enumerate() {
+            for (ki, [ours, paper]) in series.iter().enumerate() {
+                for (j, (v, color)) in [(ours[ci], OURS), (paper[ci], PAPER)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let Some(v) = v else { continue };
+                    let x0 = ci as f64 - 0.4 + (2 * ki + j) as f64 * width;
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(x0, 0.0), (x0 + width * 0.9, v)],
+                            color.filled(),
+                        )))
+                        .map_err(e)?;
+                }
+            }
+        }
+        root.present().map_err(e)?;
+    }
+    Ok(Figure {
+        id: id.into(),
+        caption: caption.into(),
+        svg,
+    })
+}
+
+/// A quantity against the mesh level, one line per case.
+fn levels_figure(frame: &DataFrame, key: &str, caption: &str, log: bool) -> Res<Figure> {
+    let cases = col_str(frame, "case");
+    let levels = col_f64(frame, "level");
+    let values = col_f64(frame, key);
+    let mut by_case: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
+    for i in 0..frame.height() {
+        if let (Some(c), Some(l), Some(v)) = (&cases[i], levels[i], values[i]) {
+            by_case
+                .entry(c.clone())
+                .or_default()
+                .push((l, if log { v.max(1.0).log10() } else { v }));
+        }
+    }
+    let all: Vec<(f64, f64)> = by_case.values().flatten().copied().collect();
+    let (lmax, vmax) = all
+        .iter()
+        .fold((1.0_f64, 0.0_f64), |(a, b), p| (a.max(p.0), b.max(p.1)));
+    let vmin = all.iter().map(|p| p.1).fold(vmax, f64::min);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 300)).into_drawing_area();
+        root.fill(&WHITE).map_err(e)?;
+        let pad = ((vmax - vmin) * 0.1).max(1e-3);
+        let mut chart = ChartBuilder::on(&root)
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(
+                0.5..lmax + 0.5,
+                (vmin - pad).min(if log { vmin } else { 0.0 })..vmax + pad,
+            )
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("mesh level")
+            .y_desc(if log {
+                format!("log10 {key}")
+            } else {
+                key.to_string()
+            })
+            .draw()
+            .map_err(e)?;
+        for (i, (case, mut pts)) in by_case.into_iter().enumerate() {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let color = Palette99::pick(i).to_rgba();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(e)?
+                .label(case)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+            chart
+                .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
+                .map_err(e)?;
+        }
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE)
+            .draw()
+            .map_err(e)?;
+        root.present().map_err(e)?;
+    }
+    Ok(Figure {
+        id: format!("levels_{key}"),
+        caption: caption.into(),
+        svg,
+    })
+}
