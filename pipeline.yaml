@@ -71,6 +71,15 @@ stages:
       root: {annulus_radius_mm: 12.0, sinus_bulge_mm: 4.5, sinus_height_mm: 18.0, stj_radius_mm: 13.0, ascending_length_mm: 30.0}
       leaflets: {coaptation_height_mm: 14.0, commissure_height_mm: 16.0, belly_shape: 3.0, attachment_shape: 4.0, thickness_mm: 0.5, coaptation_gap_mm: 0.6}
       mesh: {lv_cube_cells: [8, 16, 28, 42], lv_wall_layers: [2, 4, 6, 8], lvot_rows: [3, 6, 10, 14]}
+  fibers:
+    kind: fibers
+    description: >
+      Laplace–Dirichlet rule-based fibres: transmural and apicobasal Laplace solves, helix angle
+      linear from +60° (endocardium) to −60° (epicardium), sheets normal to the wall, isotropic
+      10-mm apical cylinder; circumferential and radial leaflet fibres.
+    over: [cases, levels]
+    inputs: {geometry: geometry}
+    params: {helix_endo_deg: 60.0, helix_epi_deg: -60.0, transverse_deg: 0.0, apex_isotropic_diameter_mm: 10.0, solver: cholesky}
   study_targets:
     kind: command
     description: >
@@ -84,6 +93,7 @@ stages:
     inputs:
       targets: study_targets
       geometry: {stage: geometry, across: [cases, levels]}
+      fibers: {stage: fibers, across: [cases, levels]}
 profiles:
   smoke:
     description: the whole chain on the coarsest meshes, for tests and CI (under 2 minutes)

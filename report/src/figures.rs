@@ -79,6 +79,9 @@ pub fn all(data: &Data) -> Res<Vec<Figure>> {
             )?);
         }
     }
+    if let Some(t) = data.tables.iter().find(|t| t.name == "fibers_cases") {
+        figures.push(helix_figure(&t.frame)?);
+    }
     if let Some(t) = data.tables.iter().find(|t| t.name == "geometry_instances") {
         figures.push(levels_figure(
             &t.frame,
@@ -362,6 +365,74 @@ fn levels_figure(frame: &DataFrame, key: &str, caption: &str, log: bool) -> Res<
     Ok(Figure {
         id: format!("levels_{key}"),
         caption: caption.into(),
+        svg,
+    })
+}
+
+/// The helix angle measured from each case's fibre field against the wall depth, with the rule.
+fn helix_figure(frame: &DataFrame) -> Res<Figure> {
+    let cases = col_str(frame, "case");
+    let cols = [
+        (0.0, "helix_angle_endo_deg"),
+        (0.25, "helix_angle_depth25_deg"),
+        (0.5, "helix_angle_depth50_deg"),
+        (0.75, "helix_angle_depth75_deg"),
+        (1.0, "helix_angle_epi_deg"),
+    ];
+    let values: Vec<Column64> = cols.iter().map(|(_, k)| col_f64(frame, k)).collect();
+    let endo = col_f64(frame, "helix_endo_deg_param");
+    let epi = col_f64(frame, "helix_epi_deg_param");
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (720, 320)).into_drawing_area();
+        root.fill(&WHITE).map_err(e)?;
+        let mut chart = ChartBuilder::on(&root)
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(45)
+            .build_cartesian_2d(-0.05..1.05, -90.0..90.0)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("wall depth (0 = endocardium, 1 = epicardium)")
+            .y_desc("helix angle (degrees)")
+            .draw()
+            .map_err(e)?;
+        if let (Some(Some(a)), Some(Some(b))) = (endo.first(), epi.first()) {
+            let (a, b) = (*a, *b);
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(0.0, a), (1.0, b)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(e)?
+                .label("rule")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK));
+        }
+        for (i, case) in cases.iter().enumerate() {
+            let pts: Vec<(f64, f64)> = cols
+                .iter()
+                .zip(&values)
+                .filter_map(|((d, _), v)| v[i].map(|h| (*d, h)))
+                .collect();
+            let color = Palette99::pick(i).to_rgba();
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(e)?
+                .label(case.clone().unwrap_or_default())
+                .legend(move |(x, y)| Circle::new((x + 9, y), 4, color.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE)
+            .draw()
+            .map_err(e)?;
+        root.present().map_err(e)?;
+    }
+    Ok(Figure {
+        id: "fibers_helix".into(),
+        caption: "Helix angle measured from each case's fibre field against the geometric frame (dots) and the rule (line), through the wall".into(),
         svg,
     })
 }

@@ -1,0 +1,37 @@
+//! `mefi-fem`: the finite-element core shared by mefi's electrophysiology (monodomain) and
+//! mechanics stages, and the Laplace solves of the fibre stage.
+//!
+//! It owns:
+//! - **elements and quadrature** ([`Element`], [`Tet4`], [`TetQuadrature`]): reference shape
+//!   functions and rules on the reference tetrahedron;
+//! - **assembly** ([`Assembler`]): per-mesh P1 gradients and volumes, the CSC pattern of the
+//!   node graph with a scatter table so values are refilled without reallocation, anisotropic
+//!   stiffness `K_ij = Σ_e V_e ∇φ_i·D_e∇φ_j`, consistent and lumped mass, load and Neumann
+//!   vectors, element and nodal gradients — parallel and byte-identical at any thread count;
+//! - **Dirichlet conditions** ([`Dirichlet`], [`reduce`], [`ReducedSystem`]) by symmetric
+//!   elimination, keeping SPD systems SPD;
+//! - **solvers** ([`CholeskySolver`], [`LuSolver`], [`pcg`]) on faer sparse matrices, and
+//!   [`solve_laplace`];
+//! - **structured meshes** ([`structured`]) of boxes and thick cylinders for verification.
+//!
+//! Units follow the mesh: millimetres for coordinates; the other units are the caller's
+//! (documented per function as products with mm, mm², mm³).
+
+mod assembly;
+mod dirichlet;
+mod element;
+mod error;
+mod solve;
+pub mod structured;
+
+pub use assembly::{Assembler, Conductivity};
+pub use dirichlet::{Dirichlet, ReducedSystem, reduce};
+pub use element::{Element, QuadratureRule, Tet4, TetQuadrature};
+pub use error::FemError;
+pub use solve::{
+    CgResult, CholeskySolver, LaplaceSolution, LuSolver, Method, Preconditioner, pcg, solve_laplace,
+};
+
+/// faer types that appear in this crate's API, re-exported so callers need not pin faer.
+pub use faer::Par;
+pub use faer::sparse::SparseColMat;
