@@ -5,39 +5,12 @@ mod common;
 use mefi_geometry::lv::fit::{Clinical, FitError, fit};
 use mefi_geometry::lv::lvot::{Lvot, LvotParams};
 use mefi_geometry::lv::mesh::{Resolution, cavity, wall};
-use mefi_geometry::lv::surface::{Ellipse, LvSurfaces, Section, SectionStack};
+use mefi_geometry::lv::surface::{LvSurfaces, SectionStack};
 use std::f64::consts::PI;
 
-/// Sections of concentric half-ellipsoids (a, b, c) inside (a + t, b + t, c + t), base z = 0.
+/// Concentric half-ellipsoids (a, b, c) inside (a + t, b + t, c + t), base z = 0.
 fn shell(a: f64, b: f64, c: f64, t: f64) -> SectionStack {
-    let sections = (1..=12)
-        .map(|k| {
-            let z = -c * (1.0 - k as f64 / 12.0);
-            let f = |r: f64, h: f64| r * (1.0 - (z / h).powi(2)).max(0.0).sqrt();
-            Section {
-                z_mm: z,
-                endo: Ellipse {
-                    cx_mm: 0.0,
-                    cy_mm: 0.0,
-                    a_mm: f(a, c),
-                    b_mm: f(b, c),
-                    rotation_deg: 0.0,
-                },
-                epi: Ellipse {
-                    cx_mm: 0.0,
-                    cy_mm: 0.0,
-                    a_mm: f(a + t, c + t),
-                    b_mm: f(b + t, c + t),
-                    rotation_deg: 0.0,
-                },
-            }
-        })
-        .collect();
-    SectionStack {
-        apex_endo_z_mm: -c,
-        apex_epi_z_mm: -c - t,
-        sections,
-    }
+    SectionStack::truncated_ellipsoids(a, b, c, t, 12)
 }
 
 fn order(errors: &[f64]) -> Vec<f64> {

@@ -56,6 +56,37 @@ pub struct SectionStack {
     pub sections: Vec<Section>,
 }
 
+impl SectionStack {
+    /// Two concentric half-ellipsoids, the endocardium (a, b, c) inside the epicardium
+    /// (a + t, b + t, c + t), base plane z = 0, `planes` sections: a geometry the surfaces reproduce
+    /// exactly (their shell volume is 2/3·π·((a+t)(b+t)(c+t) − abc)), for verification.
+    pub fn truncated_ellipsoids(a: f64, b: f64, c: f64, t: f64, planes: usize) -> SectionStack {
+        let sections = (1..=planes)
+            .map(|k| {
+                let z = -c * (1.0 - k as f64 / planes as f64);
+                let f = |r: f64, h: f64| r * (1.0 - (z / h).powi(2)).max(0.0).sqrt();
+                let ellipse = |a: f64, b: f64| Ellipse {
+                    cx_mm: 0.0,
+                    cy_mm: 0.0,
+                    a_mm: a,
+                    b_mm: b,
+                    rotation_deg: 0.0,
+                };
+                Section {
+                    z_mm: z,
+                    endo: ellipse(f(a, c), f(b, c)),
+                    epi: ellipse(f(a + t, c + t), f(b + t, c + t)),
+                }
+            })
+            .collect();
+        SectionStack {
+            apex_endo_z_mm: -c,
+            apex_epi_z_mm: -c - t,
+            sections,
+        }
+    }
+}
+
 /// Why a section stack does not define a valid LV.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SectionError {
@@ -305,36 +336,8 @@ impl LvSurfaces {
 pub(crate) mod tests {
     use super::*;
 
-    /// Sections of two concentric ellipsoids (a, b, c) and (a + t, b + t, c + t), base at z = 0.
     pub fn ellipsoid_stack(a: f64, b: f64, c: f64, t: f64, planes: usize) -> SectionStack {
-        let sections = (1..=planes)
-            .map(|k| {
-                let z = -c * (1.0 - k as f64 / planes as f64);
-                let f = |r: f64, h: f64| r * (1.0 - (z / h).powi(2)).max(0.0).sqrt();
-                Section {
-                    z_mm: z,
-                    endo: Ellipse {
-                        cx_mm: 0.0,
-                        cy_mm: 0.0,
-                        a_mm: f(a, c),
-                        b_mm: f(b, c),
-                        rotation_deg: 0.0,
-                    },
-                    epi: Ellipse {
-                        cx_mm: 0.0,
-                        cy_mm: 0.0,
-                        a_mm: f(a + t, c + t),
-                        b_mm: f(b + t, c + t),
-                        rotation_deg: 0.0,
-                    },
-                }
-            })
-            .collect();
-        SectionStack {
-            apex_endo_z_mm: -c,
-            apex_epi_z_mm: -c - t,
-            sections,
-        }
+        SectionStack::truncated_ellipsoids(a, b, c, t, planes)
     }
 
     #[test]
