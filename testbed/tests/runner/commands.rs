@@ -32,13 +32,7 @@ fn command_stages_run_programs_with_their_inputs_and_rerun_when_the_script_chang
         "tr a-z A-Z < \"$1/out.txt\" > \"$2\"; echo \"$3\" >> \"$2\"\n",
     );
     s.mefi(&["run"]).ok();
-    let gather = s.show("gather", &[]);
-    let dir = std::path::PathBuf::from(gather["path"].as_str().expect("path"));
-    let dir = if dir.is_absolute() {
-        dir
-    } else {
-        s.path().join(dir)
-    };
+    let dir = s.artifact_dir("gather");
     assert_eq!(
         std::fs::read_to_string(dir.join("all.txt")).expect("all.txt"),
         "HI\nL-a\nHI\nL-b\n"
@@ -55,13 +49,7 @@ fn command_stages_run_programs_with_their_inputs_and_rerun_when_the_script_chang
     );
     assert!(!plan.contains("src/a"), "{plan}");
     s.mefi(&["run"]).ok();
-    let gather = s.show("gather", &[]);
-    let dir = std::path::PathBuf::from(gather["path"].as_str().expect("path"));
-    let dir = if dir.is_absolute() {
-        dir
-    } else {
-        s.path().join(dir)
-    };
+    let dir = s.artifact_dir("gather");
     assert_eq!(
         std::fs::read_to_string(dir.join("all.txt")).expect("all.txt"),
         "HI\nL-a!\nHI\nL-b!\n"

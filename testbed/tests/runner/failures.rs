@@ -166,13 +166,7 @@ fn a_tampered_artifact_is_caught_by_verify_and_rebuilt() {
     let s = Sandbox::new(CHAIN);
     s.mefi(&["run"]).ok();
     s.executed();
-    let shown = s.show("mesh/c2@L1", &[]);
-    let dir = std::path::PathBuf::from(shown["path"].as_str().expect("path"));
-    let dir = if dir.is_absolute() {
-        dir
-    } else {
-        s.path().join(dir)
-    };
+    let dir = s.artifact_dir("mesh/c2@L1");
     std::fs::write(dir.join("out.txt"), "tampered\n").expect("tamper");
     let out = s.mefi(&["verify"]);
     assert_eq!(out.code, 4, "{}", out.stdout);

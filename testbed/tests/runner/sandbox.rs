@@ -160,6 +160,17 @@ impl Sandbox {
         serde_json::from_str(&out.stdout).expect("show JSON")
     }
 
+    /// The artifact folder of a fresh instance (from `mefi show`).
+    pub fn artifact_dir(&self, name: &str) -> PathBuf {
+        let shown = self.show(name, &[]);
+        let dir = PathBuf::from(shown["path"].as_str().expect("a fresh instance has a path"));
+        if dir.is_absolute() {
+            dir
+        } else {
+            self.path().join(dir)
+        }
+    }
+
     /// Files under a cache subfolder, recursively.
     pub fn files_under(&self, sub: &str) -> Vec<PathBuf> {
         fn walk(p: &Path, out: &mut Vec<PathBuf>) {
