@@ -2,35 +2,18 @@
 //! the instance summaries they came from, whose Parquet reads back with the CSV's columns, and whose
 //! HTML is well formed with every figure present. Rendered in headless Chromium when installed.
 
+mod common;
+
+use common::mefi;
 use polars::prelude::*;
 use std::path::Path;
 use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_mefi");
-
-fn mefi(args: &[&str], cache: &Path, reports: &Path) -> std::process::Output {
-    let out = Command::new(BIN)
-        .args(args)
-        .arg("--cache")
-        .arg(cache)
-        .arg("--reports")
-        .arg(reports)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run mefi");
-    assert!(
-        out.status.success(),
-        "mefi {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
 #[test]
 fn the_smoke_study_writes_a_report_that_matches_the_cache() {
     let tmp = tempfile::tempdir().expect("temp dir");
-    let (cache, reports) = (tmp.path().join("cache"), tmp.path().join("reports"));
-    let run = mefi(&["run", "--profile", "smoke"], &cache, &reports);
+    let reports = tmp.path().join("reports");
+    let run = mefi(&["run", "--profile", "smoke"], tmp.path());
     assert!(
         String::from_utf8_lossy(&run.stderr).contains("report: "),
         "{}",
@@ -116,8 +99,7 @@ fn the_smoke_study_writes_a_report_that_matches_the_cache() {
                 "--format",
                 "json",
             ],
-            &cache,
-            &reports,
+            tmp.path(),
         );
         let shown: serde_json::Value = serde_json::from_slice(&shown.stdout).expect("show JSON");
         for key in ["edv_ml", "mass_g", "wt_avg_mm", "long_axis_mm", "tets"] {
@@ -161,7 +143,7 @@ fn the_smoke_study_writes_a_report_that_matches_the_cache() {
 
     // `mefi report` rebuilds it from the cache alone and says nothing is missing.
     std::fs::remove_file(&index).expect("remove");
-    let again = mefi(&["report", "--profile", "smoke"], &cache, &reports);
+    let again = mefi(&["report", "--profile", "smoke"], tmp.path());
     assert!(index.is_file());
     assert!(
         String::from_utf8_lossy(&again.stderr).contains("every instance is in the cache and fresh")

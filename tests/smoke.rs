@@ -1,38 +1,18 @@
 //! End to end, through the real `mefi` binary: the study's `pipeline.yaml` in the smoke profile,
 //! and the quickstart example the README walks through.
 
+mod common;
+
+use common::{mefi, repo};
 use std::path::Path;
-use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_mefi");
-
-fn repo() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn mefi(args: &[&str], cache: &Path) -> Output {
-    let out = Command::new(BIN)
-        .args(args)
-        .arg("--cache")
-        .arg(cache)
-        .current_dir(repo())
-        .output()
-        .expect("run mefi");
-    assert!(
-        out.status.success(),
-        "mefi {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
 
 #[test]
 fn the_study_pipeline_runs_in_the_smoke_profile_and_reruns_nothing() {
-    let cache = tempfile::tempdir().expect("temp dir");
-    let first = mefi(&["run", "--profile", "smoke"], cache.path());
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let first = mefi(&["run", "--profile", "smoke"], tmp.path());
     let stderr = String::from_utf8_lossy(&first.stderr);
     assert!(stderr.contains(" 0 failed"), "{stderr}");
-    let second = mefi(&["run", "--profile", "smoke"], cache.path());
+    let second = mefi(&["run", "--profile", "smoke"], tmp.path());
     assert!(String::from_utf8_lossy(&second.stderr).contains("done: 0 built"));
     let shown = mefi(
         &[
@@ -43,7 +23,7 @@ fn the_study_pipeline_runs_in_the_smoke_profile_and_reruns_nothing() {
             "--format",
             "json",
         ],
-        cache.path(),
+        tmp.path(),
     );
     let shown: serde_json::Value = serde_json::from_slice(&shown.stdout).expect("JSON");
     let dir = Path::new(shown["path"].as_str().expect("path"));
@@ -55,11 +35,11 @@ fn the_study_pipeline_runs_in_the_smoke_profile_and_reruns_nothing() {
 
 #[test]
 fn the_readme_quickstart_reruns_what_the_override_touches() {
-    let cache = tempfile::tempdir().expect("temp dir");
+    let tmp = tempfile::tempdir().expect("temp dir");
     let file = ["-f", "examples/quickstart/pipeline.yaml"];
-    mefi(&[&file[..], &["run"]].concat(), cache.path());
+    mefi(&[&file[..], &["run"]].concat(), tmp.path());
     let set = ["--set", "cases.case3.annulus.params.radius_mm=12.5"];
-    let plan = mefi(&[&file[..], &["plan"], &set[..]].concat(), cache.path());
+    let plan = mefi(&[&file[..], &["plan"], &set[..]].concat(), tmp.path());
     let plan = String::from_utf8_lossy(&plan.stdout);
     assert!(
         plan.contains("quickstart: 10 instances, 6 fresh, 4 to run"),
@@ -69,11 +49,11 @@ fn the_readme_quickstart_reruns_what_the_override_touches() {
         plan.contains("annulus/case3  parameter `params.radius_mm` changed from 12 to 12.5"),
         "{plan}"
     );
-    let run = mefi(&[&file[..], &["run"], &set[..]].concat(), cache.path());
+    let run = mefi(&[&file[..], &["run"], &set[..]].concat(), tmp.path());
     assert!(String::from_utf8_lossy(&run.stderr).contains("done: 4 built, 6 fresh"));
     let dag = mefi(
         &[&file[..], &["dag", "--stages", "--format", "mermaid"]].concat(),
-        cache.path(),
+        tmp.path(),
     );
     assert!(String::from_utf8_lossy(&dag.stdout).contains("n0 -->|annulus| n1"));
 }
