@@ -19,6 +19,8 @@ pub struct FibreOptions {
 pub struct FibreField {
     pub transmural: Vec<f64>,
     pub apicobasal: Vec<f64>,
+    /// ∇T per node (volume-weighted element gradients), from which the wall normals come.
+    pub transmural_gradient: Vec<[f64; 3]>,
     pub node: Frames,
     pub element: Frames,
     pub transmural_solve: LaplaceSolution,
@@ -182,6 +184,7 @@ pub fn myocardial_fibres(mesh: &TetMesh, o: &FibreOptions) -> Result<FibreField,
     Ok(FibreField {
         transmural: tsol.u.clone(),
         apicobasal: asol.u.clone(),
+        transmural_gradient: gt_n,
         node,
         element,
         transmural_solve: tsol,

@@ -230,10 +230,7 @@ impl Stage for FibersStage {
         );
         summary.insert("helix_endo_deg_param", p.helix_endo_deg);
         summary.insert("helix_epi_deg_param", p.helix_epi_deg);
-        let grad_t = mefi_fem::Assembler::new(&mesh)
-            .map_err(fail)?
-            .nodal_gradient(&field.transmural)
-            .map_err(fail)?;
+        let grad_t = &field.transmural_gradient;
         // Through the wall: nodes whose transmural coordinate lies within ±0.1 of a depth; their
         // measured mean against the rule at their own T.
         let rule = |t: f64| p.helix_epi_deg + (p.helix_endo_deg - p.helix_epi_deg) * t;
