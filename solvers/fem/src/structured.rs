@@ -4,7 +4,7 @@
 //! neighbouring hexes (and across the periodic seam of the cylinder). Tets are positively
 //! oriented, boundary faces point outwards and are tagged, and each tag's nodes form a node set.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 
 use mefi_mesh::{TetMesh, tet_signed_volume};
 
@@ -166,35 +166,17 @@ fn finish(
     names: &[&str],
     classify: impl Fn([f64; 3]) -> u16,
 ) -> TetMesh {
-    // Outward faces of a positively oriented tet (v0 v1 v2 v3): opposite v0, v1, v2, v3.
-    const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
-    let key = |f: [u32; 3]| {
-        let mut k = f;
-        k.sort_unstable();
-        k
-    };
-    let mut count: HashMap<[u32; 3], u32> = HashMap::with_capacity(2 * tets.len());
-    for t in &tets {
-        for f in FACES {
-            *count.entry(key(f.map(|a| t[a]))).or_default() += 1;
-        }
-    }
     let mut faces = Vec::new();
     let mut face_tags = Vec::new();
     let mut node_sets: BTreeMap<String, Vec<u32>> = BTreeMap::new();
-    for t in &tets {
-        for f in FACES {
-            let face = f.map(|a| t[a]);
-            if count[&key(face)] == 1 {
-                let c = face.map(|v| nodes[v as usize]);
-                let centroid = [0, 1, 2].map(|i| (c[0][i] + c[1][i] + c[2][i]) / 3.0);
-                let tag = classify(centroid);
-                faces.push(face);
-                face_tags.push(tag);
-                if let Some(name) = (tag as usize).checked_sub(1).and_then(|i| names.get(i)) {
-                    node_sets.entry(name.to_string()).or_default().extend(face);
-                }
-            }
+    for face in mefi_mesh::boundary_faces(&tets) {
+        let c = face.map(|v| nodes[v as usize]);
+        let centroid = [0, 1, 2].map(|i| (c[0][i] + c[1][i] + c[2][i]) / 3.0);
+        let tag = classify(centroid);
+        faces.push(face);
+        face_tags.push(tag);
+        if let Some(name) = (tag as usize).checked_sub(1).and_then(|i| names.get(i)) {
+            node_sets.entry(name.to_string()).or_default().extend(face);
         }
     }
     for set in node_sets.values_mut() {

@@ -10,6 +10,7 @@ mod npy;
 mod npy_array;
 mod predicates;
 mod quality;
+mod topology;
 mod types;
 mod vec3;
 mod vtu;
@@ -21,5 +22,6 @@ pub use quality::{
     QualityStats, boundary_check, closed_surface_volume, surface_area, tet_mean_ratio, tet_quality,
     tet_signed_volume,
 };
+pub use topology::boundary_faces;
 pub use types::{Field, Point, TetMesh, TriMesh};
 pub use vtu::{write_faces_vtu, write_pvd, write_tet_vtu, write_tri_vtu};

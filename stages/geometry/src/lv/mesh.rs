@@ -168,24 +168,7 @@ pub fn wall(surfaces: &LvSurfaces, res: Resolution) -> Wall {
 
 /// Faces used by exactly one tetrahedron, oriented outward, tagged by the layer of their nodes.
 fn boundary_faces(tets: &[[u32; 4]], ns: u32, layers: u32) -> (Vec<[u32; 3]>, Vec<u16>) {
-    // Outward faces of a positively oriented tet (a b c d).
-    const FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
-    let mut seen: HashMap<[u32; 3], (u32, [u32; 3])> = HashMap::with_capacity(tets.len() * 2);
-    for t in tets {
-        for f in FACES {
-            let face = f.map(|k| t[k]);
-            let mut key = face;
-            key.sort_unstable();
-            seen.entry(key)
-                .and_modify(|e| e.0 += 1)
-                .or_insert((1, face));
-        }
-    }
-    let mut faces: Vec<[u32; 3]> = seen
-        .into_values()
-        .filter(|(c, _)| *c == 1)
-        .map(|(_, f)| f)
-        .collect();
+    let mut faces = mefi_mesh::boundary_faces(tets);
     faces.sort_unstable();
     let tags = faces
         .iter()
