@@ -29,7 +29,8 @@ pub use dirichlet::{Dirichlet, ReducedSystem, reduce};
 pub use element::{Element, QuadratureRule, Tet4, TetQuadrature};
 pub use error::FemError;
 pub use solve::{
-    CgResult, CholeskySolver, LaplaceSolution, LuSolver, Method, Preconditioner, pcg, solve_laplace,
+    CgResult, CholeskySolver, LaplaceSolution, LuSolver, Method, Preconditioner, mul_symmetric,
+    pcg, solve_laplace,
 };
 
 /// faer types that appear in this crate's API, re-exported so callers need not pin faer.

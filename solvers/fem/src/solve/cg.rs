@@ -165,6 +165,13 @@ fn jacobi(a: &SparseColMat<usize, f64>) -> Result<Vec<f64>, FemError> {
         .collect()
 }
 
+/// `y = A x` for a symmetric `A`, by column gathers (`y_j = Σ_k A_{r_k j} x_{r_k}`, which is
+/// `(Aᵀx)_j = (Ax)_j`): parallel over fixed row chunks, each entry one sequential sum, so the
+/// result is byte-identical at any thread count.
+pub fn mul_symmetric(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
+    spmv(a, x, y)
+}
+
 /// `y = A x` by column gathers (`= Ax` for symmetric `A`; see the module doc).
 pub(crate) fn spmv(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
     let a = a.as_ref();

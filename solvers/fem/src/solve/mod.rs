@@ -15,7 +15,7 @@ mod cholesky;
 mod laplace;
 mod lu;
 
-pub use cg::{CgResult, Preconditioner, pcg};
+pub use cg::{CgResult, Preconditioner, mul_symmetric, pcg};
 pub use cholesky::CholeskySolver;
 pub use laplace::{LaplaceSolution, Method, solve_laplace};
 pub use lu::LuSolver;

@@ -1,0 +1,12 @@
+//! `mefi-verification`: the verification suite `mefi validate` runs.
+//!
+//! Each solver crate owns its cases (`mefi_cardiac::verification`); this crate collects them
+//! and adds the checks that need a whole LV — the geometry and fibre stages — which no solver
+//! crate may depend on.
+
+use mefi_validation::Case;
+
+/// Every verification case, in the order `mefi validate` runs them.
+pub fn all_cases() -> Vec<Box<dyn Case>> {
+    mefi_cardiac::verification::cases()
+}
