@@ -80,6 +80,25 @@ stages:
     over: [cases, levels]
     inputs: {geometry: geometry}
     params: {helix_endo_deg: 60.0, helix_epi_deg: -60.0, transverse_deg: 0.0, apex_isotropic_diameter_mm: 10.0, solver: cholesky}
+  electrophysiology:
+    kind: electrophysiology
+    description: >
+      One 600-ms beat of the anisotropic monodomain (D = 0.6 / 0.2 / 0.1 mm²/ms along fibre /
+      sheet / normal; Aliev–Panfilov kinetics, Göktepe–Kuhl active stress) on each case's level-3
+      LV with its fibres, from a 2-ms endocardial stimulus in the septal and apical zones:
+      activation, repolarization and APD90 maps, potential snapshots at the paper's Fig. 9 times.
+    over: [cases]
+    inputs: {fibers: {stage: fibers, level: 3}}
+    params:
+      conductivity: {fiber_mm2_per_ms: 0.6, sheet_mm2_per_ms: 0.2, normal_mm2_per_ms: 0.1}
+      stimulus:
+        - {name: septal, surface: endocardium, azimuth_deg: [135, 225], fields: {apicobasal: [0.2, 0.8]},
+           start_ms: 0, duration_ms: 2, amplitude_mv_per_ms: 50}
+        - {name: apical, surface: endocardium, fields: {apicobasal: [0.0, 0.2]},
+           start_ms: 0, duration_ms: 2, amplitude_mv_per_ms: 50}
+      duration_ms: 600
+      snapshot_ms: [50, 100, 130, 150, 400, 600]
+      numerics: {dt_ms: 0.05, theta: 0.5, mass: lumped, solver: cg, monotone_diffusion: true}
   study_targets:
     kind: command
     description: >
@@ -94,7 +113,10 @@ stages:
       targets: study_targets
       geometry: {stage: geometry, across: [cases, levels]}
       fibers: {stage: fibers, across: [cases, levels]}
+      electrophysiology: {stage: electrophysiology, across: [cases]}
 profiles:
   smoke:
     description: the whole chain on the coarsest meshes, for tests and CI (under 2 minutes)
     levels: [1]
+    stages:
+      electrophysiology: {inputs: {fibers: {stage: fibers, level: 1}}}

@@ -181,7 +181,12 @@ pub fn page(data: &Data, figures: &[Figure]) -> String {
         Some(rows) if !rows.is_empty() => {
             s.push_str("<div class=\"scroll\"><table id=\"table-verification\"><thead><tr><th>check</th><th>quantity</th><th>reference</th><th>value</th><th>rel. error</th><th>tolerance</th><th>passed</th></tr></thead><tbody>");
             for r in rows {
-                let f = |k: &str| escape(&r[k].as_str().map(str::to_string).unwrap_or_else(|| r[k].to_string()));
+                let f = |k: &str| match &r[k] {
+                    serde_json::Value::Null => "—".to_string(),
+                    serde_json::Value::Number(x) => x.as_f64().map_or_else(|| x.to_string(), |v| format!("{v:.6}").trim_end_matches('0').trim_end_matches('.').to_string()),
+                    serde_json::Value::String(t) => escape(t),
+                    other => escape(&other.to_string()),
+                };
                 let _ = write!(s, "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", f("name"), f("quantity"), f("reference"), f("value"), f("rel_error"), f("tolerance"), f("passed"));
             }
             s.push_str("</tbody></table></div>");

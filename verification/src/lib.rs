@@ -4,9 +4,14 @@
 //! and adds the checks that need a whole LV — the geometry and fibre stages — which no solver
 //! crate may depend on.
 
+pub mod eikonal;
+pub mod lv;
+
 use mefi_validation::Case;
 
 /// Every verification case, in the order `mefi validate` runs them.
 pub fn all_cases() -> Vec<Box<dyn Case>> {
-    mefi_cardiac::verification::cases()
+    let mut cases = mefi_cardiac::verification::cases();
+    cases.push(Box::new(lv::LvActivation));
+    cases
 }

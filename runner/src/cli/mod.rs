@@ -1,9 +1,10 @@
-//! The command line: `mefi run | plan | dag | show | verify | gc`.
+//! The command line: `mefi run | plan | dag | show | report | validate | kinds | verify | gc`.
 
 mod inspect;
 mod maintain;
 mod run;
 mod select;
+mod validate;
 
 use crate::progress::Verbosity;
 use crate::registry::Registry;
@@ -23,20 +24,23 @@ pub mod exit {
     pub const CORRUPT_CACHE: u8 = 4;
     /// Something outside the pipeline went wrong (disk, permissions): an environment error.
     pub const ENVIRONMENT: u8 = 1;
+    /// `mefi validate`: a verification row did not pass, or a case could not run.
+    pub const VALIDATION_FAILED: u8 = 5;
     /// Interrupted (Ctrl-C).
     pub const INTERRUPTED: u8 = 130;
 }
 
 const AFTER_HELP: &str = "\
 Exit status: 0 success, 1 environment error (disk, permissions), 2 invalid pipeline or arguments,
-3 a stage failed, 4 `verify` found corrupt artifacts, 130 interrupted.
+3 a stage failed, 4 `verify` found corrupt artifacts, 5 a verification check failed, 130 interrupted.
 
 Typical session:
   mefi plan                                        what would run, and why
   mefi run                                         run what is stale (all cores)
   mefi run --set cases.case3.geometry.lvot_radius_mm=12
   mefi show geometry/case3                         an instance's manifest, files and metrics
-  mefi run --profile smoke                         the whole chain on tiny meshes";
+  mefi run --profile smoke                         the whole chain on tiny meshes
+  mefi validate                                    every solver against its analytic reference";
 
 /// Reproduces the Pil–Kuchumov 2025 LV-shape / aortic-valve study as a cached pipeline.
 ///
@@ -91,6 +95,12 @@ pub(crate) struct PipelineArgs {
 pub(crate) enum Format {
     Text,
     Json,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub(crate) enum SizeArg {
+    Test,
+    Full,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -156,6 +166,24 @@ enum Command {
         #[command(flatten)]
         pipeline: PipelineArgs,
     },
+    /// Run verification cases (all, or the named ones) and print one row per checked quantity;
+    /// the rows also go to `reports/validation.json` for the report.
+    Validate {
+        /// Cases to run (`mefi validate --list` names them); none means all.
+        #[arg(value_name = "CASE")]
+        names: Vec<String>,
+        /// `full`: the resolution the report quotes; `test`: the small runs of the test suite.
+        #[arg(long, value_enum, default_value = "full")]
+        size: SizeArg,
+        #[arg(long, value_enum, default_value = "text")]
+        format: Format,
+        /// List the cases and what each compares, and run nothing.
+        #[arg(long)]
+        list: bool,
+        /// Threads [default: the number of cores]; the rows do not depend on it.
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+    },
     /// List the stage kinds this binary knows, with what each does.
     Kinds,
     /// Re-hash every artifact in the cache; move corrupt ones to `quarantine/`.
@@ -203,6 +231,7 @@ pub(crate) struct Env<'w> {
     pub reports_dir: PathBuf,
     pub verbosity: Verbosity,
     pub writer: Option<&'w dyn ReportWriter>,
+    pub cases: Vec<Box<dyn mefi_validation::Case>>,
 }
 
 impl Env<'_> {
@@ -243,6 +272,15 @@ pub fn main(registry: Registry) -> ExitCode {
 
 /// Runs the CLI; `writer` writes `reports/` after each run and on `mefi report`.
 pub fn main_with_report(registry: Registry, writer: Option<&dyn ReportWriter>) -> ExitCode {
+    main_with(registry, writer, Vec::new())
+}
+
+/// Runs the CLI with a report writer and the verification cases `mefi validate` runs.
+pub fn main_with(
+    registry: Registry,
+    writer: Option<&dyn ReportWriter>,
+    cases: Vec<Box<dyn mefi_validation::Case>>,
+) -> ExitCode {
     let cli = Cli::parse();
     std::panic::set_hook(crate::exec::panic_hook());
     let verbosity = if cli.global.quiet {
@@ -267,6 +305,7 @@ pub fn main_with_report(registry: Registry, writer: Option<&dyn ReportWriter>) -
         file: cli.global.file.clone(),
         verbosity,
         writer,
+        cases,
     };
     let result = match cli.command {
         Command::Run {
@@ -293,6 +332,19 @@ pub fn main_with_report(registry: Registry, writer: Option<&dyn ReportWriter>) -
             format,
         } => inspect::show(&env, &instance, &pipeline, format),
         Command::Report { pipeline } => run::report(&env, &pipeline),
+        Command::Validate {
+            names,
+            size,
+            format,
+            list,
+            threads,
+        } => {
+            let size = match size {
+                SizeArg::Test => mefi_validation::Size::Test,
+                SizeArg::Full => mefi_validation::Size::Full,
+            };
+            validate::validate(&env, &names, size, format, list, threads)
+        }
         Command::Kinds => {
             for (kind, stage) in env.registry.iter() {
                 println!("{kind:<18} {}", stage.description());

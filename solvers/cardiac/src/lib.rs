@@ -27,5 +27,6 @@ pub use error::CardiacError;
 pub use kinetics::{AlievPanfilov, RangeIssue, StretchActivated};
 pub use monodomain::{
     CellModel, Conductivities, DiffusionSolver, MassMatrix, Monodomain, MonodomainOptions,
+    PhaseTimes, monotone_stiffness,
 };
 pub use stimulus::{Stimulus, StimulusRegion};

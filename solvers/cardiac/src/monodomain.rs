@@ -20,8 +20,10 @@
 //!
 //! (θ = ½: Crank–Nicolson, second order with the splitting; θ = 1: backward Euler), and a second
 //! reaction half step. `M` is the lumped (default) or consistent mass and `K` the anisotropic P1
-//! stiffness from `mefi-fem`; `M + θΔtK` is factored once by sparse Cholesky (its symbolic
-//! analysis and numeric factor reused for the whole run) or solved by warm-started Jacobi CG.
+//! stiffness from `mefi-fem`; `M + θΔtK` is solved by warm-started Jacobi CG (the default,
+//! faster here) or factored once by sparse Cholesky (symbolic analysis and numeric factor reused
+//! for the whole run). With `monotone_diffusion` (the default) K is first made an M-matrix by
+//! discrete upwinding, so φ stays within [φ_r, φ_peak] on meshes obtuse in the metric of D.
 //! After the step T_a advances by its exact exponential update with φⁿ⁺¹.
 //!
 //! **Outputs.** Per node: the first activation time (up-crossing of `activation_threshold_mv`,
@@ -138,7 +140,10 @@ pub enum MassMatrix {
     Consistent,
 }
 
-/// How `(M + θΔtK) x = b` is solved.
+/// How `(M + θΔtK) x = b` is solved. CG is the default: the matrix is mass-dominated, so warm-started
+/// Jacobi CG needs a few iterations per step, and on case 1's level-3 LV a 600 ms beat takes
+/// 55 s against 110 s with the Cholesky factor (4.3M nonzeros, memory-bound triangular solves;
+/// `cargo bench -p mefi-verification --bench ep`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum DiffusionSolver {
@@ -165,6 +170,10 @@ pub struct MonodomainOptions {
     pub activation_threshold_mv: f64,
     /// Repolarization at `φ_peak − f·(φ_peak − φ_r)`: 0.9 gives APD90.
     pub repolarization_fraction: f64,
+    /// Make the stiffness an M-matrix by discrete upwinding (see [`monotone_stiffness`]), so
+    /// that the potential cannot under- or overshoot on meshes that are obtuse in the metric of
+    /// D. Off, the plain Galerkin stiffness.
+    pub monotone_diffusion: bool,
 }
 
 impl Default for MonodomainOptions {
@@ -173,11 +182,12 @@ impl Default for MonodomainOptions {
             dt_ms: 0.05,
             theta: 0.5,
             mass: MassMatrix::Lumped,
-            solver: DiffusionSolver::Cholesky,
+            solver: DiffusionSolver::Cg,
             cg_tolerance: 1e-10,
             reaction_substep_ms: 0.025,
             activation_threshold_mv: 0.0,
             repolarization_fraction: 0.9,
+            monotone_diffusion: true,
         }
     }
 }
@@ -242,6 +252,19 @@ impl CellModel {
     }
 }
 
+/// Where a run's time went (seconds, accumulated over the steps) and the CG work.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Both reaction half steps (RK4 per node, stimulus, stretch current).
+    pub reaction_s: f64,
+    /// The θ-scheme diffusion (explicit product and the solve).
+    pub diffusion_s: f64,
+    /// Active stress, activation/repolarization detection, extremes, divergence check.
+    pub update_s: f64,
+    /// CG iterations over all steps (0 with Cholesky).
+    pub cg_iterations: u64,
+}
+
 enum Linear {
     Cholesky(CholeskySolver),
     Cg {
@@ -274,6 +297,8 @@ pub struct Monodomain {
     phi_before: Vec<f64>,
     step: u64,
     substeps: usize,
+    upwinded: usize,
+    times: PhaseTimes,
 }
 
 /// Nodes per rayon task in the per-node loops (fixed, so the work split does not depend on the
@@ -311,7 +336,12 @@ impl Monodomain {
             }
         }
         let assembler = Assembler::new(mesh)?;
-        let k = assembler.stiffness(tensors)?;
+        let mut k = assembler.stiffness(tensors)?;
+        let upwinded = if options.monotone_diffusion {
+            monotone_stiffness(&mut k)
+        } else {
+            0
+        };
         let m = assembler.mass(options.mass == MassMatrix::Lumped);
         let dt = options.dt_ms;
         let combine = |wk: f64| {
@@ -365,6 +395,8 @@ impl Monodomain {
             phi_before: phi0,
             step: 0,
             substeps,
+            upwinded,
+            times: PhaseTimes::default(),
             cell,
             options,
             stimuli,
@@ -390,6 +422,17 @@ impl Monodomain {
 
     pub fn cell(&self) -> &CellModel {
         &self.cell
+    }
+
+    /// Where the time went so far.
+    pub fn phase_times(&self) -> PhaseTimes {
+        self.times
+    }
+
+    /// The number of off-diagonal stiffness pairs that discrete upwinding changed (0 when
+    /// `monotone_diffusion` is off or the mesh is non-obtuse in the metric of D).
+    pub fn upwinded_pairs(&self) -> usize {
+        self.upwinded
     }
 
     /// Nonzeros of the Cholesky factor (0 with CG).
@@ -530,11 +573,20 @@ impl Monodomain {
                     .zip(u)
                     .for_each(|(p, &u)| *p = k.potential_mv(u))
             });
+        let clock = std::time::Instant::now();
         self.react(t0, 0.5 * dt);
+        let reacted = clock.elapsed().as_secs_f64();
         self.diffuse()?;
+        let diffused = clock.elapsed().as_secs_f64();
         self.react(t0 + 0.5 * dt, 0.5 * dt);
+        let reacted_again = clock.elapsed().as_secs_f64();
         self.step += 1;
-        self.after_step(t0)
+        let result = self.after_step(t0);
+        let done = clock.elapsed().as_secs_f64();
+        self.times.reaction_s += reacted + (reacted_again - diffused);
+        self.times.diffusion_s += diffused - reacted;
+        self.times.update_s += done - reacted_again;
+        result
     }
 
     /// The reaction over `[t, t + h]` at every node.
@@ -607,6 +659,7 @@ impl Monodomain {
                     },
                     other => other.into(),
                 })?;
+                self.times.cg_iterations += res.iterations as u64;
                 self.u = res.x;
             }
         }
@@ -683,6 +736,46 @@ impl Monodomain {
         }
         Ok(())
     }
+}
+
+/// Discrete upwinding of a symmetric stiffness (Kuzmin, Shashkov & Svyatskiy 2009, "A constrained
+/// finite element method satisfying the discrete maximum principle for anisotropic diffusion
+/// problems", J Comput Phys 228:3448, the low-order operator of their Sect. 3): every positive
+/// off-diagonal `K_ij > 0` — an edge obtuse in the metric of D — is removed and added to the two
+/// diagonals, `K ← K − K_ij (e_i − e_j)(e_i − e_j)ᵀ`... with the sign that keeps row sums zero:
+/// `K_ii += K_ij, K_jj += K_ij, K_ij = K_ji = 0`. The result is a symmetric M-matrix with the
+/// same null space (constants), so with the lumped mass and θ = 1 the scheme satisfies the
+/// discrete maximum principle (for θ = ½ also when `Δt·K_ii ≤ 2m_i`). On meshes without such
+/// edges (the structured Kuhn meshes with axis-aligned D) nothing changes. Returns the number of
+/// pairs changed.
+pub fn monotone_stiffness(k: &mut SparseColMat<usize, f64>) -> usize {
+    let n = k.ncols();
+    let col_ptr = k.symbolic().col_ptr().to_vec();
+    let row_idx = k.symbolic().row_idx().to_vec();
+    let diag: Vec<usize> = (0..n)
+        .map(|j| {
+            (col_ptr[j]..col_ptr[j + 1])
+                .find(|&p| row_idx[p] == j)
+                .expect("the assembler's pattern has every diagonal")
+        })
+        .collect();
+    let values = k.val_mut();
+    let mut changed = 0;
+    for j in 0..n {
+        for p in col_ptr[j]..col_ptr[j + 1] {
+            let i = row_idx[p];
+            if i != j && values[p] > 0.0 {
+                // Column j, row i: the (i, j) entry; its mirror (j, i) is visited in column i.
+                let v = values[p];
+                values[p] = 0.0;
+                values[diag[j]] += v;
+                if i > j {
+                    changed += 1;
+                }
+            }
+        }
+    }
+    changed
 }
 
 fn weighted_mean(w: &[f64], v: impl Iterator<Item = f64>) -> f64 {
@@ -781,6 +874,35 @@ mod tests {
         .unwrap();
         let e = m.advance_to(5.0).unwrap_err().to_string();
         assert!(e.contains("diverged at step 1"), "{e}");
+    }
+
+    /// Discrete upwinding gives an M-matrix with zero row sums, and leaves a Kuhn box with an
+    /// axis-aligned tensor (the verification meshes) untouched.
+    #[test]
+    fn monotone_stiffness_is_an_m_matrix_with_zero_row_sums() {
+        let mut mesh = box_mesh([4, 4, 4], [2.0, 2.0, 2.0]);
+        let axis =
+            Conductivities::default().tensor([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]);
+        let a = Assembler::new(&mesh).unwrap();
+        let mut k = a.stiffness(&axis).unwrap();
+        assert_eq!(monotone_stiffness(&mut k), 0);
+        mefi_fem::structured::jitter_interior(&mut mesh, 0.05, 7);
+        let rotated =
+            Conductivities::default().tensor([1.0, 1.0, 0.0], [-1.0, 1.0, 0.0], [0.0, 0.0, 1.0]);
+        let a = Assembler::new(&mesh).unwrap();
+        let mut k = a.stiffness(&rotated).unwrap();
+        assert!(monotone_stiffness(&mut k) > 0);
+        let ones = vec![1.0; a.n_nodes()];
+        let mut y = vec![0.0; a.n_nodes()];
+        mul_symmetric(&k, &ones, &mut y);
+        assert!(y.iter().all(|v| v.abs() < 1e-12), "row sums stay zero");
+        let (cp, ri) = (k.symbolic().col_ptr(), k.symbolic().row_idx());
+        for j in 0..a.n_nodes() {
+            let (rows, vals) = (&ri[cp[j]..cp[j + 1]], &k.val()[cp[j]..cp[j + 1]]);
+            for (&i, &v) in rows.iter().zip(vals) {
+                assert!(i == j || v <= 0.0, "off-diagonal ({i}, {j}) = {v} > 0");
+            }
+        }
     }
 
     #[test]

@@ -1,0 +1,158 @@
+//! The electrophysiology stage on the fibre stage's case-1 LV at level 1: its files, its
+//! summary, byte-identical artifacts at 1 and 2 threads, and clear errors for bad parameters.
+
+use mefi_electrophysiology::{ElectrophysiologyParams, ElectrophysiologyStage};
+use mefi_fibers::{FibersParams, FibersStage};
+use mefi_geometry::{GeometryParams, GeometryStage};
+use mefi_stage::{Context, InputArtifact, Inputs, Params, Stage, StageError, Summary, Validator};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+fn run<S: Stage>(
+    stage: &S,
+    p: &S::Params,
+    inputs: &Inputs,
+    level: Option<u32>,
+    out: &Path,
+) -> Result<Summary, StageError> {
+    std::fs::create_dir_all(out).expect("dir");
+    let cancel = AtomicBool::new(false);
+    let mut log = Vec::new();
+    let mut ctx = Context::new(
+        "test",
+        Some("case1"),
+        level,
+        inputs,
+        rayon::current_num_threads(),
+        out,
+        out,
+        &mut log,
+        &cancel,
+    );
+    stage.run(p, &mut ctx)
+}
+
+fn slot(name: &str, instance: &str, dir: &Path) -> Inputs {
+    let mut inputs = Inputs::default();
+    inputs.slots.insert(
+        name.into(),
+        vec![InputArtifact {
+            instance: instance.into(),
+            case: Some("case1".into()),
+            level: Some(1),
+            dir: dir.to_path_buf(),
+        }],
+    );
+    inputs
+}
+
+/// Case 1's level-1 myocardium with fibres, in `tmp/fibers`.
+fn fibred(tmp: &Path) -> Inputs {
+    let g: GeometryParams = serde_json::from_value(serde_json::json!({
+        "lv": {"clinical": {"edv_ml": 117.3, "long_axis_mm": 74.2, "lvid_mm": 54.4, "wt_avg_mm": 6.2, "wt_min_mm": 3.3, "wt_max_mm": 8.4}},
+        "write_vtu": false
+    }))
+    .expect("geometry params");
+    let gdir = tmp.join("geometry");
+    run(&GeometryStage, &g, &Inputs::default(), Some(1), &gdir).expect("geometry");
+    let f: FibersParams =
+        serde_json::from_value(serde_json::json!({"write_vtu": false})).expect("fibers params");
+    let fdir = tmp.join("fibers");
+    run(
+        &FibersStage,
+        &f,
+        &slot("geometry", "geometry/case1@L1", &gdir),
+        Some(1),
+        &fdir,
+    )
+    .expect("fibers");
+    slot("fibers", "fibers/case1@L1", &fdir)
+}
+
+fn params(extra: serde_json::Value) -> ElectrophysiologyParams {
+    let mut base = serde_json::json!({"duration_ms": 300.0, "snapshot_ms": [100.0, 300.0]});
+    if let (Some(b), Some(e)) = (base.as_object_mut(), extra.as_object()) {
+        b.extend(e.clone());
+    }
+    serde_json::from_value(base).expect("params")
+}
+
+#[test]
+fn one_beat_writes_maps_snapshots_and_series_identically_at_any_thread_count() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let inputs = fibred(tmp.path());
+    let p = params(serde_json::json!({}));
+    let mut outs = Vec::new();
+    for threads in [1, 2] {
+        let out = tmp.path().join(format!("ep{threads}"));
+        let s = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool")
+            .install(|| run(&ElectrophysiologyStage, &p, &inputs, None, &out))
+            .expect("electrophysiology");
+        assert_eq!(s.number("activated_fraction"), Some(1.0));
+        let tat = s.number("total_activation_time_ms").expect("TAT");
+        assert!(tat > 50.0 && tat < 300.0, "total activation {tat} ms");
+        assert!(s.number("potential_min_mv").expect("min") >= -80.0 - 1e-9);
+        assert!(s.number("mean_active_stress_peak_kpa").expect("T_a") > 10.0);
+        outs.push(out);
+    }
+    for f in [
+        "ep_node_field_activation_ms.npy",
+        "ep_node_field_repolarization_ms.npy",
+        "timeseries/ep.csv",
+        "snapshots/ep_0100.0ms.vtu",
+        "snapshots/ep_0300.0ms.vtu",
+        "snapshots.pvd",
+        "ep.vtu",
+    ] {
+        let a = std::fs::read(outs[0].join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        let b = std::fs::read(outs[1].join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(a == b, "{f} differs between 1 and 2 threads");
+    }
+    let csv = std::fs::read_to_string(outs[0].join("timeseries/ep.csv")).expect("csv");
+    assert_eq!(
+        csv.lines().count(),
+        1 + 301,
+        "a header and a row per ms from 0 to 300"
+    );
+}
+
+#[test]
+fn bad_parameters_name_their_key() {
+    let p = params(serde_json::json!({
+        "numerics": {"theta": 0.2},
+        "stimulus": [{"name": "s", "duration_ms": 0.0}],
+        "snapshot_ms": [900.0]
+    }));
+    let mut v = Validator::default();
+    p.validate(&mut v);
+    let issues = v.finish().expect_err("invalid");
+    let paths: Vec<&str> = issues.iter().map(|i| i.path.as_str()).collect();
+    assert!(paths.contains(&"numerics.theta"), "{paths:?}");
+    assert!(paths.contains(&"stimulus[0].duration_ms"), "{paths:?}");
+    assert!(paths.contains(&"snapshot_ms[0]"), "{paths:?}");
+}
+
+#[test]
+fn a_region_that_selects_nothing_fails_with_its_name() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let inputs = fibred(tmp.path());
+    let p = params(serde_json::json!({
+        "stimulus": [{"name": "nowhere", "surface": "endocardium", "box_mm": [[500, 500, 500], [600, 600, 600]]}]
+    }));
+    let e = run(
+        &ElectrophysiologyStage,
+        &p,
+        &inputs,
+        None,
+        &tmp.path().join("ep"),
+    )
+    .expect_err("empty region")
+    .to_string();
+    assert!(
+        e.contains("params.stimulus[0] (`nowhere`)") && e.contains("selects no node"),
+        "{e}"
+    );
+}
