@@ -91,10 +91,13 @@ stages:
     inputs: {fibers: {stage: fibers, level: 3}}
     params:
       conductivity: {fiber_mm2_per_ms: 0.6, sheet_mm2_per_ms: 0.2, normal_mm2_per_ms: 0.1}
+      # The subendocardial fifth of the wall (transmural 0.8–1) in the septal quadrant (20–80 % of
+      # the height) and in the apical fifth; a volume, so the stimulated tissue does not thin with
+      # the mesh.
       stimulus:
-        - {name: septal, surface: endocardium, azimuth_deg: [135, 225], fields: {apicobasal: [0.2, 0.8]},
+        - {name: septal, azimuth_deg: [135, 225], height_fraction: [0.2, 0.8], fields: {transmural: [0.8, 1.0]},
            start_ms: 0, duration_ms: 2, amplitude_mv_per_ms: 50}
-        - {name: apical, surface: endocardium, fields: {apicobasal: [0.0, 0.2]},
+        - {name: apical, height_fraction: [0.0, 0.2], fields: {transmural: [0.8, 1.0]},
            start_ms: 0, duration_ms: 2, amplitude_mv_per_ms: 50}
       duration_ms: 600
       snapshot_ms: [50, 100, 130, 150, 400, 600]

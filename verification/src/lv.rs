@@ -87,7 +87,7 @@ pub fn fibred_case1(level: u32) -> Result<TetMesh, String> {
 pub struct LvActivation;
 
 const NAME: &str = "lv-activation";
-const BEAT_MS: f64 = 800.0;
+const BEAT_MS: f64 = 600.0;
 
 impl Case for LvActivation {
     fn name(&self) -> &'static str {
@@ -157,7 +157,7 @@ impl Case for LvActivation {
         let apd_mean = apd.iter().filter(|a| a.is_finite()).sum::<f64>()
             / apd.iter().filter(|a| a.is_finite()).count().max(1) as f64;
         let note = format!(
-            "case 1, level {level}: {} nodes, {} tets ({} stiffness pairs upwinded); dt 0.05 ms; default stimulus (septal + apical endocardium, 2 ms × 50 mV/ms)",
+            "case 1, level {level}: {} nodes, {} tets ({} stiffness pairs upwinded); dt 0.05 ms; default stimulus (septal + apical subendocardium, 2 ms × 50 mV/ms)",
             mesh.nodes.len(),
             mesh.tets.len(),
             m.upwinded_pairs()
@@ -183,12 +183,12 @@ impl Case for LvActivation {
                 "ms",
                 eik_last,
                 last,
-                0.15,
+                0.05,
                 Criterion::Relative,
-                "anisotropic eikonal (Dijkstra on mesh edges) with the planar Nagumo speed",
+                "anisotropic eikonal (Dijkstra on the 2-ring graph) with the planar Nagumo speed",
             )
             .note(format!(
-                "{note}; 15 %: the edge-graph eikonal overestimates path lengths by a few % and ignores front curvature and the launch from the stimulus, and on coarse meshes the monotone (upwinded) stiffness adds diffusion along obtuse edges"
+                "{note}; 5 %: the eikonal ignores the slowing of curved fronts and the launch from the stimulus, and on coarse meshes the monotone (upwinded) stiffness adds diffusion along obtuse edges (measured −1.6 % at level 2, −3.3 % at level 3); the eikonal itself moves by 0.3 % from level 2 to 3"
             )),
             row(
                 "activation_correlation_with_eikonal",

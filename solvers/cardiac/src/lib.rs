@@ -16,6 +16,7 @@
 //! Units: mm, ms, mV, kPa; diffusivities in mm²/ms; currents per unit capacitance in mV/ms.
 
 mod active_stress;
+mod diffusion_cg;
 mod error;
 mod kinetics;
 mod monodomain;

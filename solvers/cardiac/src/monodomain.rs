@@ -35,12 +35,13 @@
 //! products, Cholesky (sequential) and CG (fixed-chunk reductions) are thread-count invariant,
 //! so runs are byte-identical at any thread count.
 
-use mefi_fem::{Assembler, CholeskySolver, Preconditioner, SparseColMat, mul_symmetric, pcg};
+use mefi_fem::{Assembler, CholeskySolver, SparseColMat, mul_symmetric};
 use mefi_mesh::TetMesh;
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::diffusion_cg::{NotConverged, WarmCg};
 use crate::error::first_issue;
 use crate::{ActiveStress, AlievPanfilov, CardiacError, Stimulus, StretchActivated};
 
@@ -267,10 +268,7 @@ pub struct PhaseTimes {
 
 enum Linear {
     Cholesky(CholeskySolver),
-    Cg {
-        a: SparseColMat<usize, f64>,
-        tol: f64,
-    },
+    Cg(Box<WarmCg>),
 }
 
 /// A monodomain simulation in progress.
@@ -355,10 +353,17 @@ impl Monodomain {
         let explicit = combine(-(1.0 - options.theta) * dt);
         let linear = match options.solver {
             DiffusionSolver::Cholesky => Linear::Cholesky(CholeskySolver::new(&implicit)?),
-            DiffusionSolver::Cg => Linear::Cg {
-                a: implicit,
-                tol: options.cg_tolerance,
-            },
+            DiffusionSolver::Cg => {
+                let mut kdt = k.clone();
+                kdt.val_mut().iter_mut().for_each(|v| *v *= dt);
+                Linear::Cg(Box::new(WarmCg::new(
+                    implicit,
+                    kdt,
+                    assembler.lumped_mass(),
+                    options.theta,
+                    options.cg_tolerance,
+                )))
+            }
         };
         let beta0 = cell.kinetics.time_scale_ms;
         let mut u = vec![0.0; n];
@@ -439,7 +444,7 @@ impl Monodomain {
     pub fn factor_nnz(&self) -> usize {
         match &self.linear {
             Linear::Cholesky(c) => c.factor_nnz(),
-            Linear::Cg { .. } => 0,
+            Linear::Cg(_) => 0,
         }
     }
 
@@ -633,34 +638,27 @@ impl Monodomain {
 
     /// The θ-scheme diffusion step.
     fn diffuse(&mut self) -> Result<(), CardiacError> {
-        mul_symmetric(&self.explicit, &self.u, &mut self.rhs);
-        match &self.linear {
+        match &mut self.linear {
             Linear::Cholesky(c) => {
+                mul_symmetric(&self.explicit, &self.u, &mut self.rhs);
                 c.solve_in_place(&mut self.rhs)?;
                 std::mem::swap(&mut self.u, &mut self.rhs);
             }
-            Linear::Cg { a, tol } => {
-                let res = pcg(
-                    a,
-                    &self.rhs,
-                    Some(&self.u),
-                    *tol,
-                    1000,
-                    Preconditioner::Jacobi,
-                )
-                .map_err(|e| match e {
-                    mefi_fem::FemError::NoConvergence {
-                        relative_residual, ..
-                    } => CardiacError::Diverged {
-                        step: self.step + 1,
-                        t_ms: self.time_ms() + self.options.dt_ms,
-                        residual: relative_residual,
-                        detail: "diffusion CG did not converge".into(),
-                    },
-                    other => other.into(),
-                })?;
-                self.times.cg_iterations += res.iterations as u64;
-                self.u = res.x;
+            Linear::Cg(cg) => {
+                let iterations =
+                    cg.solve(&mut self.u, 1000)
+                        .map_err(
+                            |NotConverged(iterations, residual)| CardiacError::Diverged {
+                                step: self.step + 1,
+                                t_ms: self.time_ms() + self.options.dt_ms,
+                                residual,
+                                detail: format!(
+                                    "diffusion CG did not reach {:e} in {iterations} iterations",
+                                    self.options.cg_tolerance
+                                ),
+                            },
+                        )?;
+                self.times.cg_iterations += iterations as u64;
             }
         }
         Ok(())

@@ -33,6 +33,10 @@ pub struct StimulusRegion {
     /// An axis-aligned box `[[x0, y0, z0], [x1, y1, z1]]` (mm).
     #[serde(default)]
     pub box_mm: Option<[[f64; 3]; 2]>,
+    /// A band of height along z as fractions of the mesh's extent, `(z − z_min)/(z_max − z_min)`
+    /// in `[lo, hi]` (for the LV: 0 at the apex, 1 at the top of the mesh).
+    #[serde(default)]
+    pub height_fraction: Option<[f64; 2]>,
     #[serde(default)]
     pub start_ms: f64,
     #[serde(default = "default_duration")]
@@ -64,6 +68,7 @@ impl StimulusRegion {
             azimuth_deg: None,
             fields: BTreeMap::new(),
             box_mm: None,
+            height_fraction: None,
             start_ms: 0.0,
             duration_ms: default_duration(),
             amplitude_mv_per_ms: default_amplitude(),
@@ -73,16 +78,19 @@ impl StimulusRegion {
     }
 
     /// The paper's default (Sect. 2.1.3): a short endocardial stimulus in the septal and apical
-    /// zones — the septal quadrant (azimuth 135°–225°) between 20 % and 80 % of the apex-to-base
-    /// coordinate, and the apical fifth.
+    /// zones — the subendocardial fifth of the wall (transmural coordinate 0.8–1, 1 on the
+    /// endocardium), in the septal quadrant (azimuth 135°–225°) between 20 % and 80 % of the
+    /// LV's height, and in its apical fifth (height 0–20 %). A volume rather than the endocardial node
+    /// layer: a one-node layer thins with the mesh, and on case 1's level-3 LV it already takes
+    /// 25 ms to excite (the source–sink mismatch of a shrinking stimulated volume).
     pub fn lv_default() -> Vec<StimulusRegion> {
         let mut septal = StimulusRegion::named("septal");
-        septal.surface = Some("endocardium".into());
         septal.azimuth_deg = Some([135.0, 225.0]);
-        septal.fields.insert("apicobasal".into(), [0.2, 0.8]);
+        septal.fields.insert("transmural".into(), [0.8, 1.0]);
+        septal.height_fraction = Some([0.2, 0.8]);
         let mut apical = StimulusRegion::named("apical");
-        apical.surface = Some("endocardium".into());
-        apical.fields.insert("apicobasal".into(), [0.0, 0.2]);
+        apical.fields.insert("transmural".into(), [0.8, 1.0]);
+        apical.height_fraction = Some([0.0, 0.2]);
         vec![septal, apical]
     }
 
@@ -142,7 +150,17 @@ impl StimulusRegion {
                     })
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let (z_min, z_max) = mesh
+            .nodes
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p[2]), b.max(p[2]))
+            });
         let geometric = |p: [f64; 3]| {
+            let height = self.height_fraction.is_none_or(|[lo, hi]| {
+                let h = (p[2] - z_min) / (z_max - z_min).max(f64::MIN_POSITIVE);
+                h >= lo && h <= hi
+            });
             let azimuth = self.azimuth_deg.is_none_or(|[from, to]| {
                 let a = p[1].atan2(p[0]).to_degrees().rem_euclid(360.0);
                 let (from, to) = (from.rem_euclid(360.0), to.rem_euclid(360.0));
@@ -155,7 +173,7 @@ impl StimulusRegion {
             let inside = self
                 .box_mm
                 .is_none_or(|[lo, hi]| (0..3).all(|d| p[d] >= lo[d] && p[d] <= hi[d]));
-            azimuth && inside
+            azimuth && inside && height
         };
         let (nodes, weights): (Vec<u32>, Vec<f64>) = if let Some(surface) = &self.surface {
             let tag = mesh.tag(surface).ok_or_else(|| {
@@ -212,8 +230,8 @@ impl StimulusRegion {
             return Err(CardiacError::EmptyRegion {
                 name: self.name.clone(),
                 detail: format!(
-                    "surface {:?}, azimuth {:?} deg, fields {:?}, box {:?} mm",
-                    self.surface, self.azimuth_deg, self.fields, self.box_mm
+                    "surface {:?}, azimuth {:?} deg, fields {:?}, box {:?} mm, height fraction {:?}",
+                    self.surface, self.azimuth_deg, self.fields, self.box_mm, self.height_fraction
                 ),
             });
         }
