@@ -292,14 +292,11 @@ impl Stage for FibersStage {
             ("transmural", &field.transmural_solve),
             ("apicobasal", &field.apicobasal_solve),
         ] {
-            summary.insert(&format!("{name}_assemble_s"), s.assemble_s);
-            summary.insert(&format!("{name}_factor_s"), s.factor_s);
-            summary.insert(&format!("{name}_solve_s"), s.solve_s);
+            // Timings go to the manifest, not the summary: artifacts must be byte-identical.
             summary.insert(&format!("{name}_iterations"), s.iterations.unwrap_or(0));
-            ctx.record_timing_s(
-                &format!("{name}_total_s"),
-                s.assemble_s + s.factor_s + s.solve_s,
-            );
+            ctx.record_timing_s(&format!("{name}_assemble_s"), s.assemble_s);
+            ctx.record_timing_s(&format!("{name}_factor_s"), s.factor_s);
+            ctx.record_timing_s(&format!("{name}_solve_s"), s.solve_s);
         }
         summary.insert("nodes", mesh.nodes.len());
         summary.insert("tets", mesh.tets.len());
