@@ -1,6 +1,7 @@
 //! `mefi-verification`: the verification suite `mefi validate` runs.
 //!
-//! Each solver crate owns its cases (`mefi_cardiac::verification`); this crate collects them
+//! Each solver crate owns its cases (`mefi_cardiac::verification`,
+//! `mefi_circulation::verification`); this crate collects them
 //! and adds the checks that need a whole LV — the geometry and fibre stages — which no solver
 //! crate may depend on.
 
@@ -13,5 +14,6 @@ use mefi_validation::Case;
 pub fn all_cases() -> Vec<Box<dyn Case>> {
     let mut cases = mefi_cardiac::verification::cases();
     cases.push(Box::new(lv::LvActivation));
+    cases.extend(mefi_circulation::verification::cases());
     cases
 }
