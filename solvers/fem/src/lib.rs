@@ -2,8 +2,8 @@
 //! mechanics stages, and the Laplace solves of the fibre stage.
 //!
 //! It owns:
-//! - **elements and quadrature** ([`Element`], [`Tet4`], [`TetQuadrature`]): reference shape
-//!   functions and rules on the reference tetrahedron;
+//! - **elements and quadrature** ([`Element`], [`Tet4`], [`Tet10`], [`TetQuadrature`]): reference
+//!   shape functions and rules on the reference tetrahedron;
 //! - **assembly** ([`Assembler`]): per-mesh P1 gradients and volumes, the CSC pattern of the
 //!   node graph with a scatter table so values are refilled without reallocation, anisotropic
 //!   stiffness `K_ij = Σ_e V_e ∇φ_i·D_e∇φ_j`, consistent and lumped mass, load and Neumann
@@ -26,7 +26,7 @@ pub mod structured;
 
 pub use assembly::{Assembler, Conductivity};
 pub use dirichlet::{Dirichlet, ReducedSystem, reduce};
-pub use element::{Element, QuadratureRule, Tet4, TetQuadrature};
+pub use element::{Element, QuadratureRule, TET10_EDGES, Tet4, Tet10, TetQuadrature};
 pub use error::FemError;
 pub use solve::{
     CgResult, CholeskySolver, LaplaceSolution, LuSolver, Method, Preconditioner, mul_symmetric,

@@ -7,10 +7,12 @@
 //! `Hex8: Element<8>` slots in beside it without changing the trait.
 
 mod quadrature;
+mod tet10;
 mod tet4;
 
 pub use quadrature::{QuadratureRule, TetQuadrature};
 pub use tet4::Tet4;
+pub use tet10::{TET10_EDGES, Tet10};
 
 /// A Lagrange element with `N` nodes on a reference cell.
 pub trait Element<const N: usize> {
