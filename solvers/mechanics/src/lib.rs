@@ -5,15 +5,19 @@
 //! second Piola–Kirchhoff stress S = 2∂W/∂C and the consistent material tangent
 //! ℂ = 4∂²W/∂C∂C (so δS = ℂ : δE), verified against finite differences; and the Göktepe–Kuhl /
 //! Bakir active stress S_a = T_a(η₁ f⊗f + η₂ s⊗s + η₃ n⊗n); and the **quadratic mesh**
-//! ([`QuadraticMesh`]): 10-node tetrahedra from the geometry stage's linear ones.
+//! ([`QuadraticMesh`]): 10-node tetrahedra from the geometry stage's linear ones; and the
+//! **total-Lagrangian element** ([`tet10_element`]): energy, internal force and consistent
+//! stiffness, checked against finite differences.
 //!
 //! Next (see the crate's issue note): the total-Lagrangian element (the locking-free
 //! formulation), Newton–Raphson with line search on faer, the Land et al. 2015 benchmarks, and
 //! the cavity-volume constraint.
 
+pub mod element;
 pub mod material;
 pub mod quadratic;
 
+pub use element::{ElementResult, tet10_element};
 pub use material::{
     ActiveStressWeights, Frame, Guccione, Hyperelastic, NeoHookeanHgo, Response, Tangent,
 };

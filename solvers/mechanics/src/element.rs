@@ -1,0 +1,257 @@
+//! The total-Lagrangian 10-node tetrahedron: internal energy, internal force and consistent
+//! stiffness of one element for a hyperelastic law plus active stress.
+//!
+//! With reference gradients `G_a = ∇_X φ_a` (1/mm), displacement `u = Σ_a φ_a u_a` (mm),
+//! `F = I + Σ_a u_a ⊗ G_a`, `C = FᵀF` and `S = S_passive(C) + S_active`:
+//!
+//! ```text
+//! Π_e   = ∫ W(C) dV                                  (kPa·mm³ = µJ)
+//! f_a,i = ∫ F_iI S_IJ G_a,J dV                       (kPa·mm² = mN)
+//! K_ab,ik = ∫ [ G_a,J S_JL G_b,L δ_ik  +  F_iI G_a,J ℂ_IJKL F_kK G_b,L ] dV
+//! ```
+//!
+//! (geometric plus material stiffness; Bonet & Wood, *Nonlinear Continuum Mechanics for Finite
+//! Element Analysis*, Sect. 9.4). The active stress is prescribed in the reference frame and
+//! does not depend on C, so it enters the force and the geometric stiffness only. Integrated with
+//! `rule` over the affine (straight-edged) or curved element: `dV = det J dξ`.
+
+use mefi_fem::{Element, QuadratureRule, Tet10};
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+use crate::material::{Frame, Hyperelastic};
+
+/// The element's energy (µJ), internal force (mN, per node) and stiffness (mN/mm, 30 × 30 with
+/// dof `3a + i`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElementResult {
+    pub energy: f64,
+    pub force: [[f64; 3]; 10],
+    pub stiffness: SMatrix<f64, 30, 30>,
+    /// The smallest det F at a quadrature point (≤ 0: the element is inverted).
+    pub min_jacobian: f64,
+}
+
+/// Evaluates one element. `x` are the reference node positions, `u` the nodal displacements,
+/// `active_kpa` the active stress `S_a` (global components) added to the material's.
+pub fn tet10_element<M: Hyperelastic>(
+    material: &M,
+    frame: &Frame,
+    active_kpa: &Matrix3<f64>,
+    x: &[[f64; 3]; 10],
+    u: &[[f64; 3]; 10],
+    rule: &QuadratureRule,
+) -> ElementResult {
+    let mut out = ElementResult {
+        energy: 0.0,
+        force: [[0.0; 3]; 10],
+        stiffness: SMatrix::zeros(),
+        min_jacobian: f64::INFINITY,
+    };
+    for (xi, w) in rule.points.iter().zip(&rule.weights) {
+        let gref = Tet10::grad_ref(*xi);
+        let jac = Matrix3::from_fn(|i, k| (0..10).map(|a| x[a][i] * gref[a][k]).sum::<f64>());
+        let det = jac.determinant();
+        let Some(jinv) = jac.try_inverse() else {
+            out.min_jacobian = f64::NEG_INFINITY;
+            continue;
+        };
+        let dv = w * det;
+        // G_a = J⁻ᵀ ∇_ξ φ_a.
+        let g: Vec<Vector3<f64>> = gref
+            .iter()
+            .map(|r| jinv.transpose() * Vector3::new(r[0], r[1], r[2]))
+            .collect();
+        let mut f = Matrix3::identity();
+        for (ua, ga) in u.iter().zip(&g) {
+            f += Vector3::new(ua[0], ua[1], ua[2]) * ga.transpose();
+        }
+        out.min_jacobian = out.min_jacobian.min(f.determinant());
+        let c = f.transpose() * f;
+        let r = material.response(&c, frame);
+        let s = r.stress + active_kpa;
+        out.energy += r.energy * dv;
+        for (force, ga) in out.force.iter_mut().zip(&g) {
+            let fa = f * s * ga * dv;
+            for i in 0..3 {
+                force[i] += fa[i];
+            }
+        }
+        // B_a,i = ∂E/∂u_a,i = sym(Fᵀ (e_i ⊗ G_a)): the strain variation of dof (a, i).
+        let mut de: Vec<Matrix3<f64>> = Vec::with_capacity(30);
+        for ga in &g {
+            for i in 0..3 {
+                let mut m = Matrix3::zeros();
+                for jj in 0..3 {
+                    for ii in 0..3 {
+                        m[(ii, jj)] = f[(i, ii)] * ga[jj];
+                    }
+                }
+                de.push((m + m.transpose()) * 0.5);
+            }
+        }
+        let cde: Vec<Matrix3<f64>> = de.iter().map(|d| r.tangent.contract(d)).collect();
+        #[allow(clippy::needless_range_loop)] // p and q are dof indices of two arrays and K.
+        for p in 0..30 {
+            for q in p..30 {
+                let mut k = de[p].component_mul(&cde[q]).sum();
+                let (a, i) = (p / 3, p % 3);
+                let (b, kk) = (q / 3, q % 3);
+                if i == kk {
+                    k += (g[a].transpose() * s * g[b])[0];
+                }
+                out.stiffness[(p, q)] += k * dv;
+                if p != q {
+                    out.stiffness[(q, p)] += k * dv;
+                }
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::{Guccione, NeoHookeanHgo};
+    use mefi_fem::TetQuadrature;
+
+    fn element() -> [[f64; 3]; 10] {
+        let v = [
+            [0.0, 0.0, 0.0],
+            [2.0, 0.1, 0.0],
+            [0.3, 1.8, 0.1],
+            [0.2, 0.4, 1.5],
+        ];
+        let mut x = [[0.0; 3]; 10];
+        x[..4].copy_from_slice(&v);
+        for (e, [i, j]) in mefi_fem::TET10_EDGES.iter().enumerate() {
+            for k in 0..3 {
+                x[4 + e][k] = 0.5 * (v[*i][k] + v[*j][k]);
+            }
+        }
+        // Curve one edge slightly so the Jacobian varies inside the element.
+        x[4][2] += 0.05;
+        x
+    }
+
+    fn displacement(scale: f64) -> [[f64; 3]; 10] {
+        let mut u = [[0.0; 3]; 10];
+        for (a, ua) in u.iter_mut().enumerate() {
+            let t = a as f64;
+            *ua = [
+                scale * (0.05 * (t * 0.7).sin()),
+                scale * (0.04 * (t * 1.3).cos()),
+                scale * (-0.03 * (t * 0.4).sin()),
+            ];
+        }
+        u
+    }
+
+    /// The force is the energy's gradient and the stiffness the force's Jacobian, both by central
+    /// differences (step 1e-6 mm; tolerances 1e-6 / 1e-5 relative to the largest entry).
+    fn check<M: Hyperelastic>(m: &M) {
+        let x = element();
+        let u = displacement(1.0);
+        let fr = Frame {
+            f: Vector3::new(1.0, 1.0, 0.0).normalize(),
+            s: Vector3::new(-1.0, 1.0, 0.0).normalize(),
+            n: Vector3::z(),
+        };
+        let rule = TetQuadrature::collapsed_gauss(3);
+        let none = Matrix3::zeros();
+        let r = tet10_element(m, &fr, &none, &x, &u, &rule);
+        assert!(r.min_jacobian > 0.5);
+        let h = 1e-6;
+        let fmax = r.force.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs()));
+        let kmax = r.stiffness.abs().max();
+        for p in 0..30 {
+            let (a, i) = (p / 3, p % 3);
+            let (mut up, mut um) = (u, u);
+            up[a][i] += h;
+            um[a][i] -= h;
+            let rp = tet10_element(m, &fr, &none, &x, &up, &rule);
+            let rm = tet10_element(m, &fr, &none, &x, &um, &rule);
+            let fd = (rp.energy - rm.energy) / (2.0 * h);
+            assert!(
+                (fd - r.force[a][i]).abs() < 1e-6 * fmax,
+                "f[{p}] {} vs {fd}",
+                r.force[a][i]
+            );
+            for q in 0..30 {
+                let (b, k) = (q / 3, q % 3);
+                let kfd = (rp.force[b][k] - rm.force[b][k]) / (2.0 * h);
+                assert!(
+                    (kfd - r.stiffness[(q, p)]).abs() < 1e-5 * kmax,
+                    "K[{q},{p}] {} vs {kfd}",
+                    r.stiffness[(q, p)]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn guccione_element_force_and_stiffness_are_consistent() {
+        check(&Guccione::land_transversely_isotropic(100.0));
+    }
+
+    #[test]
+    fn neo_hookean_hgo_element_force_and_stiffness_are_consistent() {
+        check(&NeoHookeanHgo {
+            mu_kpa: 10.0,
+            lambda_kpa: 100.0,
+            k1_kpa: 5.0,
+            k2: 5.0,
+            dispersion: 0.1,
+            sheet_family: false,
+        });
+    }
+
+    /// A rigid translation stores no energy and needs no force; a rigid rotation of the
+    /// displacement field neither (frame-indifference of the element).
+    #[test]
+    fn rigid_motions_are_force_free() {
+        let x = element();
+        let m = Guccione::land_transversely_isotropic(100.0);
+        let rule = TetQuadrature::degree2();
+        let fr = Frame::identity();
+        let rot = nalgebra::Rotation3::from_euler_angles(0.4, -0.3, 0.9).into_inner();
+        let mut u = [[0.0; 3]; 10];
+        for a in 0..10 {
+            let p = Vector3::from(x[a]);
+            let moved = rot * p + Vector3::new(1.0, -2.0, 0.5);
+            for k in 0..3 {
+                u[a][k] = moved[k] - p[k];
+            }
+        }
+        let r = tet10_element(&m, &fr, &Matrix3::zeros(), &x, &u, &rule);
+        assert!(r.energy.abs() < 1e-12);
+        assert!(r.force.iter().flatten().all(|f| f.abs() < 1e-10));
+    }
+
+    /// Active stress enters the force as ∫ F S_a G dV: with u = 0 the nodal forces sum to zero
+    /// (self-equilibrated) and are not all zero.
+    #[test]
+    fn active_stress_gives_self_equilibrated_forces() {
+        let x = element();
+        let m = Guccione::land_transversely_isotropic(100.0);
+        let sa = crate::material::ActiveStressWeights {
+            fiber: 1.0,
+            sheet: 0.0,
+            normal: 0.0,
+        }
+        .stress(60.0, &Frame::identity());
+        let r = tet10_element(
+            &m,
+            &Frame::identity(),
+            &sa,
+            &x,
+            &[[0.0; 3]; 10],
+            &TetQuadrature::degree2(),
+        );
+        for k in 0..3 {
+            let total: f64 = r.force.iter().map(|f| f[k]).sum();
+            assert!(total.abs() < 1e-10);
+        }
+        assert!(r.force.iter().flatten().any(|f| f.abs() > 1.0));
+    }
+}
