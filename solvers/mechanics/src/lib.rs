@@ -7,7 +7,9 @@
 //! Bakir active stress S_a = T_a(η₁ f⊗f + η₂ s⊗s + η₃ n⊗n); and the **quadratic mesh**
 //! ([`QuadraticMesh`]): 10-node tetrahedra from the geometry stage's linear ones; and the
 //! **total-Lagrangian element** ([`tet10_element`]): energy, internal force and consistent
-//! stiffness, checked against finite differences.
+//! stiffness, checked against finite differences; the **assembly and Newton solve** ([`Solid`]):
+//! Dirichlet elimination, backtracking line search, faer LU — passing the patch test with
+//! quadratic convergence.
 //!
 //! Next (see the crate's issue note): the total-Lagrangian element (the locking-free
 //! formulation), Newton–Raphson with line search on faer, the Land et al. 2015 benchmarks, and
@@ -16,9 +18,11 @@
 pub mod element;
 pub mod material;
 pub mod quadratic;
+pub mod solid;
 
 pub use element::{ElementResult, tet10_element};
 pub use material::{
     ActiveStressWeights, Frame, Guccione, Hyperelastic, NeoHookeanHgo, Response, Tangent,
 };
 pub use quadratic::QuadraticMesh;
+pub use solid::{Assembled, NewtonOptions, NewtonReport, Solid, SolveError};

@@ -1,0 +1,307 @@
+//! Assembly of the total-Lagrangian P2 solid and its Newton–Raphson solve.
+//!
+//! Unknowns: the displacement of every node of a [`QuadraticMesh`], dof `3·node + i`.
+//! Residual `R(u) = f_int(u)` (no external load yet; the cavity pressure comes with the
+//! circulation coupling), stiffness `K = ∂R/∂u` from [`tet10_element`]; Dirichlet dofs are
+//! eliminated (their rows and columns replaced by the identity, their residual by zero).
+//!
+//! Newton–Raphson with backtracking line search: `K Δu = −R`, then `u ← u + αΔu` with α halved
+//! (at most 10 times) until ‖R‖ decreases. Converged when `‖R‖₂ ≤ max(abs, rel·‖R₀‖₂)` (the paper's
+//! relative 1e-5 and absolute 1e-6 by default, targets.yaml `em_newton`). The element loop runs on
+//! rayon, each element's result collected in element order, and the matrix is built from the
+//! triplets in that order: byte-identical at any thread count. The linear solve is faer's sparse
+//! LU (sequential). This version builds the sparsity from triplets at every iteration; a reused
+//! pattern and symbolic factorization come with the LV-scale runs.
+
+use faer::sparse::{SparseColMat, Triplet};
+use mefi_fem::{LuSolver, QuadratureRule};
+use nalgebra::Matrix3;
+use rayon::prelude::*;
+
+use crate::element::{ElementResult, tet10_element};
+use crate::material::{Frame, Hyperelastic};
+use crate::quadratic::QuadraticMesh;
+
+/// Why a solve failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    #[error("element {element} is inverted (det F = {det_f:e}) at Newton iteration {iteration}")]
+    Inverted {
+        element: usize,
+        det_f: f64,
+        iteration: usize,
+    },
+    #[error(
+        "Newton did not converge in {iterations} iterations: residual {residual:e} (target {target:e})"
+    )]
+    NoConvergence {
+        iterations: usize,
+        residual: f64,
+        target: f64,
+    },
+    #[error("linear solve: {0}")]
+    Linear(String),
+}
+
+/// A solid: mesh, law, per-element frame and active stress, quadrature.
+pub struct Solid<'m, M: Hyperelastic> {
+    pub mesh: &'m QuadraticMesh,
+    pub material: M,
+    pub frames: Vec<Frame>,
+    /// S_a per element (kPa, global components).
+    pub active_kpa: Vec<Matrix3<f64>>,
+    pub rule: QuadratureRule,
+}
+
+/// The assembled state at one displacement.
+pub struct Assembled {
+    pub energy: f64,
+    pub residual: Vec<f64>,
+    pub stiffness: SparseColMat<usize, f64>,
+    /// (element, det F) of the most compressed quadrature point.
+    pub worst_jacobian: (usize, f64),
+}
+
+/// Newton options.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonOptions {
+    pub rel_tol: f64,
+    pub abs_tol: f64,
+    pub max_iterations: usize,
+}
+
+impl Default for NewtonOptions {
+    fn default() -> Self {
+        NewtonOptions {
+            rel_tol: 1e-5,
+            abs_tol: 1e-6,
+            max_iterations: 25,
+        }
+    }
+}
+
+/// What a solve did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewtonReport {
+    pub iterations: usize,
+    /// ‖R‖₂ before each iteration and at the end.
+    pub residuals: Vec<f64>,
+}
+
+impl<M: Hyperelastic> Solid<'_, M> {
+    pub fn dofs(&self) -> usize {
+        3 * self.mesh.nodes.len()
+    }
+
+    fn element(&self, e: usize, u: &[f64]) -> ElementResult {
+        let t = &self.mesh.tets[e];
+        let x = t.map(|n| self.mesh.nodes[n as usize]);
+        let ue = t.map(|n| {
+            let n = n as usize;
+            [u[3 * n], u[3 * n + 1], u[3 * n + 2]]
+        });
+        tet10_element(
+            &self.material,
+            &self.frames[e],
+            &self.active_kpa[e],
+            &x,
+            &ue,
+            &self.rule,
+        )
+    }
+
+    /// Energy, residual and stiffness at `u`, with the dofs in `fixed` eliminated.
+    pub fn assemble(&self, u: &[f64], fixed: &[bool]) -> Result<Assembled, SolveError> {
+        let results: Vec<ElementResult> = (0..self.mesh.tets.len())
+            .into_par_iter()
+            .map(|e| self.element(e, u))
+            .collect();
+        let n = self.dofs();
+        let mut residual = vec![0.0; n];
+        let mut energy = 0.0;
+        let mut worst = (0, f64::INFINITY);
+        let mut triplets = Vec::with_capacity(results.len() * 900 + n);
+        for (e, r) in results.iter().enumerate() {
+            energy += r.energy;
+            if r.min_jacobian < worst.1 {
+                worst = (e, r.min_jacobian);
+            }
+            let t = &self.mesh.tets[e];
+            let dof = |p: usize| 3 * t[p / 3] as usize + p % 3;
+            for p in 0..30 {
+                let gp = dof(p);
+                residual[gp] += r.force[p / 3][p % 3];
+                if fixed[gp] {
+                    continue;
+                }
+                for q in 0..30 {
+                    let gq = dof(q);
+                    if !fixed[gq] {
+                        triplets.push(Triplet::new(gp, gq, r.stiffness[(p, q)]));
+                    }
+                }
+            }
+        }
+        for (i, f) in fixed.iter().enumerate() {
+            if *f {
+                residual[i] = 0.0;
+                triplets.push(Triplet::new(i, i, 1.0));
+            }
+        }
+        let stiffness = SparseColMat::try_new_from_triplets(n, n, &triplets)
+            .map_err(|e| SolveError::Linear(format!("{e:?}")))?;
+        Ok(Assembled {
+            energy,
+            residual,
+            stiffness,
+            worst_jacobian: worst,
+        })
+    }
+
+    /// Solves `R(u) = 0` from `u` (whose fixed dofs hold their prescribed values).
+    pub fn solve(
+        &self,
+        u: &mut [f64],
+        fixed: &[bool],
+        options: &NewtonOptions,
+    ) -> Result<NewtonReport, SolveError> {
+        let norm = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut state = self.assemble(u, fixed)?;
+        let r0 = norm(&state.residual);
+        let target = options.abs_tol.max(options.rel_tol * r0);
+        let mut residuals = vec![r0];
+        for it in 0..options.max_iterations {
+            let r = *residuals.last().unwrap_or(&r0);
+            if r <= target {
+                return Ok(NewtonReport {
+                    iterations: it,
+                    residuals,
+                });
+            }
+            if state.worst_jacobian.1 <= 0.0 {
+                return Err(SolveError::Inverted {
+                    element: state.worst_jacobian.0,
+                    det_f: state.worst_jacobian.1,
+                    iteration: it,
+                });
+            }
+            let lu =
+                LuSolver::new(&state.stiffness).map_err(|e| SolveError::Linear(e.to_string()))?;
+            let rhs: Vec<f64> = state.residual.iter().map(|x| -x).collect();
+            let du = lu
+                .solve(&rhs)
+                .map_err(|e| SolveError::Linear(e.to_string()))?;
+            let mut alpha = 1.0;
+            let start = u.to_vec();
+            let mut accepted = None;
+            for _ in 0..=10 {
+                for ((ui, si), di) in u.iter_mut().zip(&start).zip(&du) {
+                    *ui = si + alpha * di;
+                }
+                let trial = self.assemble(u, fixed)?;
+                let rt = norm(&trial.residual);
+                if rt.is_finite() && rt < r && trial.worst_jacobian.1 > 0.0 {
+                    accepted = Some((trial, rt));
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            let Some((trial, rt)) = accepted else {
+                u.copy_from_slice(&start);
+                return Err(SolveError::NoConvergence {
+                    iterations: it + 1,
+                    residual: r,
+                    target,
+                });
+            };
+            state = trial;
+            residuals.push(rt);
+        }
+        let r = *residuals.last().unwrap_or(&r0);
+        if r <= target {
+            return Ok(NewtonReport {
+                iterations: options.max_iterations,
+                residuals,
+            });
+        }
+        Err(SolveError::NoConvergence {
+            iterations: options.max_iterations,
+            residual: r,
+            target,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::Guccione;
+    use mefi_fem::TetQuadrature;
+
+    /// The patch test: on a cube of 10-node tetrahedra (a jittered interior, so the elements are
+    /// irregular), the boundary displaced by a homogeneous deformation `u = (F − I)X`; the exact
+    /// solution is that deformation everywhere (constant F, constant S, zero divergence), which
+    /// P2 contains, so Newton must find it to round-off. Newton converges quadratically: each
+    /// residual is at most about the square of the previous one (relative to the first).
+    #[test]
+    fn patch_test_and_quadratic_newton_convergence() {
+        let mut lin = mefi_fem::structured::box_mesh([2, 2, 2], [1.0, 1.0, 1.0]);
+        mefi_fem::structured::jitter_interior(&mut lin, 0.1, 3);
+        let mesh = QuadraticMesh::from_linear(&lin);
+        let frame = Frame {
+            f: nalgebra::Vector3::new(1.0, 1.0, 0.0).normalize(),
+            s: nalgebra::Vector3::new(-1.0, 1.0, 0.0).normalize(),
+            n: nalgebra::Vector3::z(),
+        };
+        let solid = Solid {
+            mesh: &mesh,
+            material: Guccione::land_transversely_isotropic(50.0),
+            frames: vec![frame; mesh.tets.len()],
+            active_kpa: vec![Matrix3::zeros(); mesh.tets.len()],
+            rule: TetQuadrature::degree2(),
+        };
+        let f = Matrix3::new(1.08, 0.04, 0.0, -0.02, 0.97, 0.03, 0.01, 0.0, 1.05);
+        let exact = |x: [f64; 3]| {
+            let d = (f - Matrix3::identity()) * nalgebra::Vector3::from(x);
+            [d[0], d[1], d[2]]
+        };
+        let n = mesh.nodes.len();
+        let mut u = vec![0.0; 3 * n];
+        let mut fixed = vec![false; 3 * n];
+        for (i, p) in mesh.nodes.iter().enumerate() {
+            let on_boundary = p.iter().any(|c| c.abs() < 1e-12 || (c - 1.0).abs() < 1e-12);
+            if on_boundary {
+                let d = exact(*p);
+                for k in 0..3 {
+                    u[3 * i + k] = d[k];
+                    fixed[3 * i + k] = true;
+                }
+            }
+        }
+        assert!(fixed.iter().any(|f| !f), "there are interior nodes");
+        let options = NewtonOptions {
+            rel_tol: 1e-12,
+            abs_tol: 1e-13,
+            max_iterations: 12,
+        };
+        let report = solid.solve(&mut u, &fixed, &options).expect("converges");
+        for (i, p) in mesh.nodes.iter().enumerate() {
+            let d = exact(*p);
+            for k in 0..3 {
+                assert!(
+                    (u[3 * i + k] - d[k]).abs() < 1e-10,
+                    "node {i}: {} vs {}",
+                    u[3 * i + k],
+                    d[k]
+                );
+            }
+        }
+        let r = &report.residuals;
+        println!("Newton residuals: {r:?}");
+        assert!(report.iterations >= 2, "{r:?}");
+        // Quadratic: log(r_{k+1}/r₀) ≈ 2·log(r_k/r₀) once in the basin (allow 1.6).
+        let k = r.len() - 2;
+        let (a, b) = ((r[k] / r[0]).ln(), (r[k + 1] / r[0]).ln());
+        assert!(b / a > 1.6 || r[k + 1] < 1e-12 * r[0], "residuals {r:?}");
+    }
+}
