@@ -11,12 +11,23 @@
 //! Dirichlet elimination, backtracking line search, faer LU — passing the patch test with
 //! quadratic convergence.
 //!
-//! Next (see the crate's issue note): the total-Lagrangian element (the locking-free
-//! formulation), Newton–Raphson with line search on faer, the Land et al. 2015 benchmarks, and
-//! the cavity-volume constraint.
+//! State (issue 7 in progress) and next steps:
+//! - done: laws + tangents, Tet10, quadratic meshes, element, assembly, Newton with Bonet–Wood
+//!   line search, follower pressure (`pressure`), patch test, Land problem 1 on a coarse mesh
+//!   (4.049 mm against 4.155, within the test's 5 %).
+//! - measured: the displacement-only P2 element with a volumetric penalty locks mildly (the beam
+//!   stiffens with κ: 4.049 → 4.034 mm from κ = 10³ to 10⁴ kPa) — so the formulation to finish
+//!   is the mixed P2/P1 (Taylor–Hood) one, `W̄(C̄) + p(J − 1) − p²/2κ` with a continuous P1
+//!   pressure on the vertices (`QuadraticMesh::vertex_count`), inf-sup stable; Newton needs ~18
+//!   iterations a load step now (the linearized rotations' volume change under the penalty),
+//!   which the mixed form and a predictor from the previous increment should cut.
+//! - next: the mixed element, a reused sparsity pattern and symbolic LU, Land problems 2 and 3
+//!   on the truncated ellipsoid (analytic ±90° fibres), the cavity volume and its Lagrange
+//!   multiplier, the Windkessel coupling (`mefi-circulation`), the stage.
 
 pub mod element;
 pub mod material;
+pub mod pressure;
 pub mod quadratic;
 pub mod solid;
 

@@ -1,12 +1,13 @@
 //! Assembly of the total-Lagrangian P2 solid and its Newton–Raphson solve.
 //!
 //! Unknowns: the displacement of every node of a [`QuadraticMesh`], dof `3·node + i`.
-//! Residual `R(u) = f_int(u)` (no external load yet; the cavity pressure comes with the
-//! circulation coupling), stiffness `K = ∂R/∂u` from [`tet10_element`]; Dirichlet dofs are
-//! eliminated (their rows and columns replaced by the identity, their residual by zero).
+//! Residual `R(u) = f_int(u) − F_ext(u)` with the follower pressures of
+//! [`crate::pressure::face_pressure`], stiffness `K = ∂R/∂u` from [`tet10_element`] and the
+//! pressure's derivative; Dirichlet dofs are eliminated (their rows and columns replaced by the
+//! identity, their residual by zero).
 //!
-//! Newton–Raphson with backtracking line search: `K Δu = −R`, then `u ← u + αΔu` with α halved
-//! (at most 10 times) until ‖R‖ decreases. Converged when `‖R‖₂ ≤ max(abs, rel·‖R₀‖₂)` (the paper's
+//! Newton–Raphson with line search: `K Δu = −R`, then `u ← u + ηΔu` with η from Bonet & Wood's
+//! line search on `Δu·R` (see [`Solid::solve`]), halved while a step would invert an element. Converged when `‖R‖₂ ≤ max(abs, rel·‖R₀‖₂)` (the paper's
 //! relative 1e-5 and absolute 1e-6 by default, targets.yaml `em_newton`). The element loop runs on
 //! rayon, each element's result collected in element order, and the matrix is built from the
 //! triplets in that order: byte-identical at any thread count. The linear solve is faer's sparse
@@ -51,6 +52,8 @@ pub struct Solid<'m, M: Hyperelastic> {
     /// S_a per element (kPa, global components).
     pub active_kpa: Vec<Matrix3<f64>>,
     pub rule: QuadratureRule,
+    /// Follower pressures (kPa) on the boundary faces with these tags.
+    pub pressures: Vec<(u16, f64)>,
 }
 
 /// The assembled state at one displacement.
@@ -142,6 +145,32 @@ impl<M: Hyperelastic> Solid<'_, M> {
                 }
             }
         }
+        for (face, tag) in self.mesh.faces.iter().zip(&self.mesh.face_tags) {
+            let Some(&(_, p)) = self.pressures.iter().find(|(t, _)| t == tag) else {
+                continue;
+            };
+            let x = face.map(|n| {
+                let n = n as usize;
+                let x0 = self.mesh.nodes[n];
+                [x0[0] + u[3 * n], x0[1] + u[3 * n + 1], x0[2] + u[3 * n + 2]]
+            });
+            let (force, k) = crate::pressure::face_pressure(p, &x);
+            let dof = |q: usize| 3 * face[q / 3] as usize + q % 3;
+            for q in 0..18 {
+                let gq = dof(q);
+                // R = f_int − F_ext, K = K_int − ∂F_ext/∂u.
+                residual[gq] -= force[q / 3][q % 3];
+                if fixed[gq] {
+                    continue;
+                }
+                for r in 0..18 {
+                    let gr = dof(r);
+                    if !fixed[gr] {
+                        triplets.push(Triplet::new(gq, gr, -k[(q, r)]));
+                    }
+                }
+            }
+        }
         for (i, f) in fixed.iter().enumerate() {
             if *f {
                 residual[i] = 0.0;
@@ -191,22 +220,51 @@ impl<M: Hyperelastic> Solid<'_, M> {
             let du = lu
                 .solve(&rhs)
                 .map_err(|e| SolveError::Linear(e.to_string()))?;
-            let mut alpha = 1.0;
             let start = u.to_vec();
-            let mut accepted = None;
-            for _ in 0..=10 {
+            let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+            let try_step = |eta: f64, u: &mut [f64]| -> Result<Option<Assembled>, SolveError> {
                 for ((ui, si), di) in u.iter_mut().zip(&start).zip(&du) {
-                    *ui = si + alpha * di;
+                    *ui = si + eta * di;
                 }
                 let trial = self.assemble(u, fixed)?;
-                let rt = norm(&trial.residual);
-                if rt.is_finite() && rt < r && trial.worst_jacobian.1 > 0.0 {
-                    accepted = Some((trial, rt));
-                    break;
+                let ok =
+                    trial.worst_jacobian.1 > 0.0 && trial.residual.iter().all(|x| x.is_finite());
+                Ok(ok.then_some(trial))
+            };
+            // Bonet & Wood's line search (Sect. 7.6.3): with s(η) = Δu·R(u + ηΔu), s(0) = R₀,
+            // s'(0) = −R₀, model s(η) ≈ R₀(1 − η) + R₁η² and take its root (or its minimum),
+            // η ∈ [0.1, 1]; the full step when |R₁| ≤ ½|R₀|. Steps that invert an element are
+            // halved.
+            let r0_dir = dot(&du, &state.residual);
+            let mut eta = 1.0;
+            let mut accepted = None;
+            for _ in 0..12 {
+                match try_step(eta, u)? {
+                    Some(trial) => {
+                        let r1_dir = dot(&du, &trial.residual);
+                        if eta < 1.0 || r1_dir.abs() <= 0.5 * r0_dir.abs() || r0_dir == 0.0 {
+                            accepted = Some(trial);
+                            break;
+                        }
+                        let a = r0_dir / r1_dir;
+                        let root = if a < 0.0 {
+                            a / 2.0 + (a * a / 4.0 - a).sqrt()
+                        } else if a > 4.0 {
+                            a / 2.0 - (a * a / 4.0 - a).sqrt()
+                        } else {
+                            a / 2.0
+                        };
+                        let next = root.clamp(0.1, 1.0);
+                        if next >= 1.0 {
+                            accepted = Some(trial);
+                            break;
+                        }
+                        eta = next;
+                    }
+                    None => eta *= 0.5,
                 }
-                alpha *= 0.5;
             }
-            let Some((trial, rt)) = accepted else {
+            let Some(trial) = accepted else {
                 u.copy_from_slice(&start);
                 return Err(SolveError::NoConvergence {
                     iterations: it + 1,
@@ -214,6 +272,7 @@ impl<M: Hyperelastic> Solid<'_, M> {
                     target,
                 });
             };
+            let rt = norm(&trial.residual);
             state = trial;
             residuals.push(rt);
         }
@@ -259,6 +318,7 @@ mod tests {
             frames: vec![frame; mesh.tets.len()],
             active_kpa: vec![Matrix3::zeros(); mesh.tets.len()],
             rule: TetQuadrature::degree2(),
+            pressures: Vec::new(),
         };
         let f = Matrix3::new(1.08, 0.04, 0.0, -0.02, 0.97, 0.03, 0.01, 0.0, 1.05);
         let exact = |x: [f64; 3]| {
