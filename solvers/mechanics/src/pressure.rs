@@ -1,4 +1,4 @@
-//! A follower pressure on the 6-node boundary triangles of a [`QuadraticMesh`]: the load of the
+//! A follower pressure on the 6-node boundary triangles of a [`crate::QuadraticMesh`]: the load of the
 //! cavity on the endocardium and of Land et al.'s benchmark faces.
 //!
 //! A pressure p acts on the deformed surface against its outward normal: the external nodal force
