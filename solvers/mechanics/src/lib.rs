@@ -11,22 +11,25 @@
 //! Dirichlet elimination, backtracking line search, faer LU — passing the patch test with
 //! quadratic convergence.
 //!
-//! State (issue 7 in progress) and next steps:
-//! - done: laws + tangents, Tet10, quadratic meshes, element, assembly, Newton with Bonet–Wood
-//!   line search, follower pressure (`pressure`), patch test, Land problem 1 on a coarse mesh
-//!   (4.049 mm against 4.155, within the test's 5 %).
-//! - measured: the displacement-only P2 element with a volumetric penalty locks mildly (the beam
-//!   stiffens with κ: 4.049 → 4.034 mm from κ = 10³ to 10⁴ kPa) — so the formulation to finish
-//!   is the mixed P2/P1 (Taylor–Hood) one, `W̄(C̄) + p(J − 1) − p²/2κ` with a continuous P1
-//!   pressure on the vertices (`QuadraticMesh::vertex_count`), inf-sup stable; Newton needs ~18
-//!   iterations a load step now (the linearized rotations' volume change under the penalty),
-//!   which the mixed form and a predictor from the previous increment should cut.
-//! - next: the mixed element, a reused sparsity pattern and symbolic LU, Land problems 2 and 3
-//!   on the truncated ellipsoid (analytic ±90° fibres), the cavity volume and its Lagrange
-//!   multiplier, the Windkessel coupling (`mefi-circulation`), the stage.
+//! **Formulation: mixed P2/P1 (Taylor–Hood).** Myocardium is nearly incompressible, and linear
+//! tetrahedra lock. Quadratic displacement alone, with a volumetric penalty, still locks mildly:
+//! on Land et al.'s beam it stiffens with κ (4.049 → 4.034 mm from κ = 10³ to 10⁴ kPa, against
+//! 4.155) and Newton needs ~18 iterations a load step. The mixed element ([`tet10_mixed`]: P2
+//! displacement, continuous P1 pressure on the vertices, perturbed Lagrangian with 1/κ ≥ 0) is
+//! inf-sup stable and exact in the incompressible limit: 4.1416 / 4.1550 mm on 20×2×2 / 30×3×3
+//! hexes, 6 Newton iterations a load step. [`Formulation::Displacement`] remains for compressible
+//! laws.
+//!
+//! State (issue 7 in progress): done — laws and tangents, Tet10, quadratic meshes, both elements,
+//! assembly, Newton with the Bonet–Wood line search, follower pressure, the patch test, Land
+//! problem 1. Next — a reused sparsity pattern and symbolic LU (the assembly rebuilds from
+//! triplets each iteration), Land problems 2 and 3 on the truncated ellipsoid with analytic ±90°
+//! fibres, the cavity volume and its Lagrange multiplier, the Windkessel coupling
+//! (`mefi-circulation`), EP coupling (`mefi_cardiac::Monodomain`), the stage.
 
 pub mod element;
 pub mod material;
+pub mod mixed;
 pub mod pressure;
 pub mod quadratic;
 pub mod solid;
@@ -35,5 +38,6 @@ pub use element::{ElementResult, tet10_element};
 pub use material::{
     ActiveStressWeights, Frame, Guccione, Hyperelastic, NeoHookeanHgo, Response, Tangent,
 };
+pub use mixed::{MixedResult, tet10_mixed};
 pub use quadratic::QuadraticMesh;
-pub use solid::{Assembled, NewtonOptions, NewtonReport, Solid, SolveError};
+pub use solid::{Assembled, Formulation, NewtonOptions, NewtonReport, Solid, SolveError};

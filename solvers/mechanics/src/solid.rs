@@ -44,6 +44,16 @@ pub enum SolveError {
     Linear(String),
 }
 
+/// The element formulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Formulation {
+    /// Displacement only ([`tet10_element`]); near-incompressibility by the law's own penalty.
+    Displacement,
+    /// Taylor–Hood P2/P1 ([`crate::mixed::tet10_mixed`]) with 1/κ (0: incompressible); one
+    /// pressure dof per vertex after the displacement dofs, `3·nodes + vertex`.
+    Mixed { inv_bulk_per_kpa: f64 },
+}
+
 /// A solid: mesh, law, per-element frame and active stress, quadrature.
 pub struct Solid<'m, M: Hyperelastic> {
     pub mesh: &'m QuadraticMesh,
@@ -54,6 +64,7 @@ pub struct Solid<'m, M: Hyperelastic> {
     pub rule: QuadratureRule,
     /// Follower pressures (kPa) on the boundary faces with these tags.
     pub pressures: Vec<(u16, f64)>,
+    pub formulation: Formulation,
 }
 
 /// The assembled state at one displacement.
@@ -92,30 +103,71 @@ pub struct NewtonReport {
 }
 
 impl<M: Hyperelastic> Solid<'_, M> {
+    /// Displacement dofs, then (mixed) one pressure dof per vertex.
     pub fn dofs(&self) -> usize {
         3 * self.mesh.nodes.len()
+            + match self.formulation {
+                Formulation::Displacement => 0,
+                Formulation::Mixed { .. } => self.mesh.vertex_count,
+            }
     }
 
-    fn element(&self, e: usize, u: &[f64]) -> ElementResult {
+    /// The element's (energy, residual, tangent, min det F) and its global dof numbers.
+    fn element(&self, e: usize, u: &[f64]) -> (f64, Vec<f64>, Vec<f64>, f64, Vec<usize>) {
         let t = &self.mesh.tets[e];
         let x = t.map(|n| self.mesh.nodes[n as usize]);
         let ue = t.map(|n| {
             let n = n as usize;
             [u[3 * n], u[3 * n + 1], u[3 * n + 2]]
         });
-        tet10_element(
-            &self.material,
-            &self.frames[e],
-            &self.active_kpa[e],
-            &x,
-            &ue,
-            &self.rule,
-        )
+        let mut dofs: Vec<usize> = (0..30).map(|q| 3 * t[q / 3] as usize + q % 3).collect();
+        match self.formulation {
+            Formulation::Displacement => {
+                let r: ElementResult = tet10_element(
+                    &self.material,
+                    &self.frames[e],
+                    &self.active_kpa[e],
+                    &x,
+                    &ue,
+                    &self.rule,
+                );
+                let res = r.force.iter().flatten().copied().collect();
+                (
+                    r.energy,
+                    res,
+                    r.stiffness.as_slice().to_vec(),
+                    r.min_jacobian,
+                    dofs,
+                )
+            }
+            Formulation::Mixed { inv_bulk_per_kpa } => {
+                let base = 3 * self.mesh.nodes.len();
+                let pe = [0, 1, 2, 3].map(|v| u[base + t[v] as usize]);
+                dofs.extend((0..4).map(|v| base + t[v] as usize));
+                let r = crate::mixed::tet10_mixed(
+                    &self.material,
+                    &self.frames[e],
+                    &self.active_kpa[e],
+                    inv_bulk_per_kpa,
+                    &x,
+                    &ue,
+                    &pe,
+                    &self.rule,
+                );
+                (
+                    r.energy,
+                    r.residual.as_slice().to_vec(),
+                    r.tangent.as_slice().to_vec(),
+                    r.min_jacobian,
+                    dofs,
+                )
+            }
+        }
     }
 
     /// Energy, residual and stiffness at `u`, with the dofs in `fixed` eliminated.
     pub fn assemble(&self, u: &[f64], fixed: &[bool]) -> Result<Assembled, SolveError> {
-        let results: Vec<ElementResult> = (0..self.mesh.tets.len())
+        let results: Vec<_> = (0..self.mesh.tets.len())
             .into_par_iter()
             .map(|e| self.element(e, u))
             .collect();
@@ -123,24 +175,22 @@ impl<M: Hyperelastic> Solid<'_, M> {
         let mut residual = vec![0.0; n];
         let mut energy = 0.0;
         let mut worst = (0, f64::INFINITY);
-        let mut triplets = Vec::with_capacity(results.len() * 900 + n);
-        for (e, r) in results.iter().enumerate() {
-            energy += r.energy;
-            if r.min_jacobian < worst.1 {
-                worst = (e, r.min_jacobian);
+        let mut triplets = Vec::with_capacity(results.len() * 1156 + n);
+        for (e, (en, res, tangent, min_j, dofs)) in results.iter().enumerate() {
+            energy += en;
+            if *min_j < worst.1 {
+                worst = (e, *min_j);
             }
-            let t = &self.mesh.tets[e];
-            let dof = |p: usize| 3 * t[p / 3] as usize + p % 3;
-            for p in 0..30 {
-                let gp = dof(p);
-                residual[gp] += r.force[p / 3][p % 3];
+            let m = dofs.len();
+            for (p, &gp) in dofs.iter().enumerate() {
+                residual[gp] += res[p];
                 if fixed[gp] {
                     continue;
                 }
-                for q in 0..30 {
-                    let gq = dof(q);
+                for (q, &gq) in dofs.iter().enumerate() {
                     if !fixed[gq] {
-                        triplets.push(Triplet::new(gp, gq, r.stiffness[(p, q)]));
+                        // Column-major storage: (row p, column q) at p + m·q.
+                        triplets.push(Triplet::new(gp, gq, tangent[p + m * q]));
                     }
                 }
             }
@@ -319,6 +369,7 @@ mod tests {
             active_kpa: vec![Matrix3::zeros(); mesh.tets.len()],
             rule: TetQuadrature::degree2(),
             pressures: Vec::new(),
+            formulation: Formulation::Displacement,
         };
         let f = Matrix3::new(1.08, 0.04, 0.0, -0.02, 0.97, 0.03, 0.01, 0.0, 1.05);
         let exact = |x: [f64; 3]| {

@@ -7,12 +7,14 @@
 //! (10, 0.5, 1). Reference: 4.1549 mm (finsberg/pulse's benchmark demo; the 11 codes of Land et
 //! al. lie within about 0.5 % of each other at high resolution, ≈ 4.15–4.17 mm).
 //!
-//! Tolerance 5 %: this is the displacement-only P2 element with a volumetric penalty
-//! κ = 1000 kPa standing in for incompressibility, on a 20 × 2 × 2 hex (480 tet) mesh, where it
-//! locks mildly (measured 4.049 mm; 4.107 mm on 30 × 3 × 3, 4.034 mm with κ = 10⁴ on 20 × 2 × 2).
+//! The mixed P2/P1 element with exact incompressibility (1/κ = 0) on 20 × 2 × 2 hexes (480 tets,
+//! 3,264 dofs): measured 4.1416 mm (−0.32 %); on 10 × 1 × 1 4.0756, on 30 × 3 × 3 4.1550 (0.002 %).
+//! Tolerance 1 %: the coarse mesh's discretization error, three times what was measured. The
+//! displacement-only element with a penalty locks on the same mesh (4.049 mm at κ = 10³ kPa,
+//! 4.034 at 10⁴), which is why the mixed one is the formulation.
 
 use mefi_fem::TetQuadrature;
-use mefi_mechanics::{Frame, Guccione, NewtonOptions, QuadraticMesh, Solid};
+use mefi_mechanics::{Formulation, Frame, Guccione, NewtonOptions, QuadraticMesh, Solid};
 use nalgebra::Matrix3;
 
 #[test]
@@ -22,16 +24,19 @@ fn land_problem_1_beam_deflection_on_a_coarse_mesh() {
     let bottom = lin.tag("z_min").expect("z_min tag");
     let mut solid = Solid {
         mesh: &mesh,
-        material: Guccione::land_transversely_isotropic(1000.0),
+        material: Guccione::land_transversely_isotropic(0.0),
         frames: vec![Frame::identity(); mesh.tets.len()],
         active_kpa: vec![Matrix3::zeros(); mesh.tets.len()],
         rule: TetQuadrature::degree2(),
         pressures: Vec::new(),
+        formulation: Formulation::Mixed {
+            inv_bulk_per_kpa: 0.0,
+        },
     };
     let n = mesh.nodes.len();
-    let mut u = vec![0.0; 3 * n];
-    let fixed: Vec<bool> = (0..3 * n)
-        .map(|d| mesh.nodes[d / 3][0].abs() < 1e-12)
+    let mut u = vec![0.0; solid.dofs()];
+    let fixed: Vec<bool> = (0..solid.dofs())
+        .map(|d| d < 3 * n && mesh.nodes[d / 3][0].abs() < 1e-12)
         .collect();
     let options = NewtonOptions {
         rel_tol: 1e-9,
@@ -43,6 +48,11 @@ fn land_problem_1_beam_deflection_on_a_coarse_mesh() {
         let report = solid
             .solve(&mut u, &fixed, &options)
             .unwrap_or_else(|e| panic!("load step {step}: {e}"));
+        assert!(
+            report.iterations <= 8,
+            "step {step}: {:?}",
+            report.residuals
+        );
         let r = &report.residuals;
         // The last steps are quadratic: the final residual is below the square of the one
         // before, relative to the first (log ratio ≥ 1.6).
@@ -61,7 +71,7 @@ fn land_problem_1_beam_deflection_on_a_coarse_mesh() {
     let z = 1.0 + u[3 * p + 2];
     let reference = 4.1549;
     assert!(
-        (z - reference).abs() < 0.05 * reference,
+        (z - reference).abs() < 0.01 * reference,
         "z(10, 0.5, 1) = {z:.4} mm against {reference} mm"
     );
 }
