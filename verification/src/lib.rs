@@ -1,7 +1,7 @@
 //! `mefi-verification`: the verification suite `mefi validate` runs.
 //!
 //! Each solver crate owns its cases (`mefi_cardiac::verification`,
-//! `mefi_circulation::verification`); this crate collects them
+//! `mefi_circulation::verification`, `mefi_mechanics::verification`); this crate collects them
 //! and adds the checks that need a whole LV — the geometry and fibre stages — which no solver
 //! crate may depend on.
 
@@ -15,5 +15,6 @@ pub fn all_cases() -> Vec<Box<dyn Case>> {
     let mut cases = mefi_cardiac::verification::cases();
     cases.push(Box::new(lv::LvActivation));
     cases.extend(mefi_circulation::verification::cases());
+    cases.extend(mefi_mechanics::verification::cases());
     cases
 }

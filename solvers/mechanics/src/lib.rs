@@ -33,6 +33,7 @@ pub mod mixed;
 pub mod pressure;
 pub mod quadratic;
 pub mod solid;
+pub mod verification;
 
 pub use element::{ElementResult, tet10_element};
 pub use material::{
