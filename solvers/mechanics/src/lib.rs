@@ -22,8 +22,8 @@
 //!
 //! State (issue 7 in progress): done — laws and tangents, Tet10, quadratic meshes, both elements,
 //! assembly, Newton with the Bonet–Wood line search, follower pressure, the patch test, Land
-//! problem 1. Next — a reused sparsity pattern and symbolic LU (the assembly rebuilds from
-//! triplets each iteration), Land problems 2 and 3 on the truncated ellipsoid with analytic ±90°
+//! problem 1, the sparsity structure and symbolic LU reused across Newton iterations. Next — Land
+//! problems 2 and 3 on the truncated ellipsoid with analytic ±90°
 //! fibres, the cavity volume and its Lagrange multiplier, the Windkessel coupling
 //! (`mefi-circulation`), EP coupling (`mefi_cardiac::Monodomain`), the stage.
 

@@ -11,10 +11,10 @@
 //! relative 1e-5 and absolute 1e-6 by default, targets.yaml `em_newton`). The element loop runs on
 //! rayon, each element's result collected in element order, and the matrix is built from the
 //! triplets in that order: byte-identical at any thread count. The linear solve is faer's sparse
-//! LU (sequential). This version builds the sparsity from triplets at every iteration; a reused
-//! pattern and symbolic factorization come with the LV-scale runs.
+//! LU (sequential); the sparsity structure and the LU's symbolic analysis are computed once per
+//! solve and reused by every iteration.
 
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat, Triplet};
 use mefi_fem::{LuSolver, QuadratureRule};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
@@ -65,6 +65,13 @@ pub struct Solid<'m, M: Hyperelastic> {
     /// Follower pressures (kPa) on the boundary faces with these tags.
     pub pressures: Vec<(u16, f64)>,
     pub formulation: Formulation,
+}
+
+/// The stiffness's structure, kept across Newton iterations.
+struct Pattern {
+    symbolic: SymbolicSparseColMat<usize>,
+    argsort: Argsort<usize>,
+    entries: usize,
 }
 
 /// The assembled state at one displacement.
@@ -167,6 +174,18 @@ impl<M: Hyperelastic> Solid<'_, M> {
 
     /// Energy, residual and stiffness at `u`, with the dofs in `fixed` eliminated.
     pub fn assemble(&self, u: &[f64], fixed: &[bool]) -> Result<Assembled, SolveError> {
+        self.assemble_with(u, fixed, &mut None)
+    }
+
+    /// [`Solid::assemble`], reusing the sparsity structure in `pattern` (built on the first call
+    /// with this `fixed` set): the triplets come in the same order every time, so their sorted
+    /// positions (`Argsort`) are computed once.
+    fn assemble_with(
+        &self,
+        u: &[f64],
+        fixed: &[bool],
+        pattern: &mut Option<Pattern>,
+    ) -> Result<Assembled, SolveError> {
         let results: Vec<_> = (0..self.mesh.tets.len())
             .into_par_iter()
             .map(|e| self.element(e, u))
@@ -227,8 +246,22 @@ impl<M: Hyperelastic> Solid<'_, M> {
                 triplets.push(Triplet::new(i, i, 1.0));
             }
         }
-        let stiffness = SparseColMat::try_new_from_triplets(n, n, &triplets)
-            .map_err(|e| SolveError::Linear(format!("{e:?}")))?;
+        let linear = |e: &dyn std::fmt::Debug| SolveError::Linear(format!("{e:?}"));
+        if pattern.as_ref().is_none_or(|p| p.entries != triplets.len()) {
+            let pairs: Vec<Pair<usize, usize>> =
+                triplets.iter().map(|t| Pair::new(t.row, t.col)).collect();
+            let (symbolic, argsort) =
+                SymbolicSparseColMat::try_new_from_indices(n, n, &pairs).map_err(|e| linear(&e))?;
+            *pattern = Some(Pattern {
+                symbolic,
+                argsort,
+                entries: triplets.len(),
+            });
+        }
+        let p = pattern.as_ref().ok_or_else(|| linear(&"no pattern"))?;
+        let values: Vec<f64> = triplets.iter().map(|t| t.val).collect();
+        let stiffness = SparseColMat::new_from_argsort(p.symbolic.clone(), &p.argsort, &values)
+            .map_err(|e| linear(&e))?;
         Ok(Assembled {
             energy,
             residual,
@@ -245,7 +278,9 @@ impl<M: Hyperelastic> Solid<'_, M> {
         options: &NewtonOptions,
     ) -> Result<NewtonReport, SolveError> {
         let norm = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let mut state = self.assemble(u, fixed)?;
+        let mut pattern = None;
+        let mut lu: Option<LuSolver> = None;
+        let mut state = self.assemble_with(u, fixed, &mut pattern)?;
         let r0 = norm(&state.residual);
         let target = options.abs_tol.max(options.rel_tol * r0);
         let mut residuals = vec![r0];
@@ -264,19 +299,25 @@ impl<M: Hyperelastic> Solid<'_, M> {
                     iteration: it,
                 });
             }
-            let lu =
-                LuSolver::new(&state.stiffness).map_err(|e| SolveError::Linear(e.to_string()))?;
+            // The symbolic LU (ordering, elimination structure) is computed once per solve.
+            let lin = |e: mefi_fem::FemError| SolveError::Linear(e.to_string());
+            match lu.as_mut() {
+                Some(f) => f.refactor(&state.stiffness).map_err(lin)?,
+                None => lu = Some(LuSolver::new(&state.stiffness).map_err(lin)?),
+            }
             let rhs: Vec<f64> = state.residual.iter().map(|x| -x).collect();
             let du = lu
+                .as_ref()
+                .ok_or_else(|| SolveError::Linear("no factorization".into()))?
                 .solve(&rhs)
-                .map_err(|e| SolveError::Linear(e.to_string()))?;
+                .map_err(lin)?;
             let start = u.to_vec();
             let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-            let try_step = |eta: f64, u: &mut [f64]| -> Result<Option<Assembled>, SolveError> {
+            let mut try_step = |eta: f64, u: &mut [f64]| -> Result<Option<Assembled>, SolveError> {
                 for ((ui, si), di) in u.iter_mut().zip(&start).zip(&du) {
                     *ui = si + eta * di;
                 }
-                let trial = self.assemble(u, fixed)?;
+                let trial = self.assemble_with(u, fixed, &mut pattern)?;
                 let ok =
                     trial.worst_jacobian.1 > 0.0 && trial.residual.iter().all(|x| x.is_finite());
                 Ok(ok.then_some(trial))
