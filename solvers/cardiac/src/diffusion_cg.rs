@@ -12,7 +12,7 @@
 //! gather columns of the symmetric matrix (`(Aᵀp)_j = (Ap)_j`) and every reduction sums fixed
 //! chunks in chunk order, so the iterates are byte-identical at any thread count.
 
-use faer::sparse::SparseColMat;
+use faer::sparse::{SparseColMat, SparseColMatRef};
 use rayon::prelude::*;
 
 /// Rows per parallel task and per partial sum (fixed: results must not depend on the pool).
@@ -140,22 +140,21 @@ impl WarmCg {
     }
 }
 
+/// `(Aᵀx)_j = (Ax)_j` for symmetric A: column j gathered in stored order.
+#[inline]
+fn column_dot(a: SparseColMatRef<'_, usize, f64>, j: usize, x: &[f64]) -> f64 {
+    let rows = a.symbolic().row_idx_of_col_raw(j);
+    rows.iter()
+        .zip(a.val_of_col(j))
+        .fold(0.0, |s, (&i, &v)| s + v * x[i])
+}
+
 /// `y = scale · A x` for symmetric A (column gathers).
 fn gather(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64], scale: f64) {
     let a = a.as_ref();
     y.par_chunks_mut(CHUNK).enumerate().for_each(|(c, ys)| {
         for (k, yj) in ys.iter_mut().enumerate() {
-            let j = c * CHUNK + k;
-            let mut s = 0.0;
-            for (&i, &v) in a
-                .symbolic()
-                .row_idx_of_col_raw(j)
-                .iter()
-                .zip(a.val_of_col(j))
-            {
-                s += v * x[i];
-            }
-            *yj = scale * s;
+            *yj = scale * column_dot(a, c * CHUNK + k, x);
         }
     });
 }
@@ -170,17 +169,8 @@ fn gather_dot(a: &SparseColMat<usize, f64>, p: &[f64], q: &mut [f64]) -> f64 {
             let mut pq = 0.0;
             for (k, qj) in qs.iter_mut().enumerate() {
                 let j = c * CHUNK + k;
-                let mut s = 0.0;
-                for (&i, &v) in a
-                    .symbolic()
-                    .row_idx_of_col_raw(j)
-                    .iter()
-                    .zip(a.val_of_col(j))
-                {
-                    s += v * p[i];
-                }
-                *qj = s;
-                pq += p[j] * s;
+                *qj = column_dot(a, j, p);
+                pq += p[j] * *qj;
             }
             pq
         })

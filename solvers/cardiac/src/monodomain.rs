@@ -266,8 +266,15 @@ pub struct PhaseTimes {
     pub cg_iterations: u64,
 }
 
+/// The factor of `M + θΔtK`, the explicit part `M − (1−θ)Δt K` and the right-hand side.
+struct CholeskyStep {
+    factor: CholeskySolver,
+    explicit: SparseColMat<usize, f64>,
+    rhs: Vec<f64>,
+}
+
 enum Linear {
-    Cholesky(CholeskySolver),
+    Cholesky(Box<CholeskyStep>),
     Cg(Box<WarmCg>),
 }
 
@@ -276,8 +283,6 @@ pub struct Monodomain {
     cell: CellModel,
     options: MonodomainOptions,
     stimuli: Vec<Stimulus>,
-    /// `M − (1−θ)Δt K` (the explicit part of the θ-scheme).
-    explicit: SparseColMat<usize, f64>,
     linear: Linear,
     lumped_mass: Vec<f64>,
     u: Vec<f64>,
@@ -291,7 +296,6 @@ pub struct Monodomain {
     phi_min_mv: f64,
     phi_max_mv: f64,
     stim_current: Vec<f64>,
-    rhs: Vec<f64>,
     phi_before: Vec<f64>,
     step: u64,
     substeps: usize,
@@ -350,16 +354,20 @@ impl Monodomain {
             a
         };
         let implicit = combine(options.theta * dt);
-        let explicit = combine(-(1.0 - options.theta) * dt);
+        let lumped_mass = assembler.lumped_mass();
         let linear = match options.solver {
-            DiffusionSolver::Cholesky => Linear::Cholesky(CholeskySolver::new(&implicit)?),
+            DiffusionSolver::Cholesky => Linear::Cholesky(Box::new(CholeskyStep {
+                factor: CholeskySolver::new(&implicit)?,
+                explicit: combine(-(1.0 - options.theta) * dt),
+                rhs: vec![0.0; n],
+            })),
             DiffusionSolver::Cg => {
                 let mut kdt = k.clone();
                 kdt.val_mut().iter_mut().for_each(|v| *v *= dt);
                 Linear::Cg(Box::new(WarmCg::new(
                     implicit,
                     kdt,
-                    assembler.lumped_mass(),
+                    lumped_mass.clone(),
                     options.theta,
                     options.cg_tolerance,
                 )))
@@ -382,8 +390,7 @@ impl Monodomain {
                 (a.min(p), b.max(p))
             });
         Ok(Monodomain {
-            lumped_mass: assembler.lumped_mass(),
-            explicit,
+            lumped_mass,
             linear,
             u,
             r: vec![0.0; n],
@@ -396,7 +403,6 @@ impl Monodomain {
             phi_min_mv,
             phi_max_mv,
             stim_current: vec![0.0; n],
-            rhs: vec![0.0; n],
             phi_before: phi0,
             step: 0,
             substeps,
@@ -443,7 +449,7 @@ impl Monodomain {
     /// Nonzeros of the Cholesky factor (0 with CG).
     pub fn factor_nnz(&self) -> usize {
         match &self.linear {
-            Linear::Cholesky(c) => c.factor_nnz(),
+            Linear::Cholesky(step) => step.factor.factor_nnz(),
             Linear::Cg(_) => 0,
         }
     }
@@ -639,10 +645,15 @@ impl Monodomain {
     /// The θ-scheme diffusion step.
     fn diffuse(&mut self) -> Result<(), CardiacError> {
         match &mut self.linear {
-            Linear::Cholesky(c) => {
-                mul_symmetric(&self.explicit, &self.u, &mut self.rhs);
-                c.solve_in_place(&mut self.rhs)?;
-                std::mem::swap(&mut self.u, &mut self.rhs);
+            Linear::Cholesky(step) => {
+                let CholeskyStep {
+                    factor,
+                    explicit,
+                    rhs,
+                } = step.as_mut();
+                mul_symmetric(explicit, &self.u, rhs);
+                factor.solve_in_place(rhs)?;
+                std::mem::swap(&mut self.u, rhs);
             }
             Linear::Cg(cg) => {
                 let iterations =
