@@ -18,7 +18,7 @@
 use mefi_fem::{Element, QuadratureRule, Tet10};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
-use crate::material::{Frame, Hyperelastic};
+use crate::material::{Frame, Hyperelastic, Tangent};
 
 /// The element's energy (µJ), internal force (mN, per node) and stiffness (mN/mm, 30 × 30 with
 /// dof `3a + i`).
@@ -48,65 +48,124 @@ pub fn tet10_element<M: Hyperelastic>(
         min_jacobian: f64::INFINITY,
     };
     for (xi, w) in rule.points.iter().zip(&rule.weights) {
-        let gref = Tet10::grad_ref(*xi);
-        let jac = Matrix3::from_fn(|i, k| (0..10).map(|a| x[a][i] * gref[a][k]).sum::<f64>());
-        let det = jac.determinant();
-        let Some(jinv) = jac.try_inverse() else {
+        let Some((g, dv)) = reference_gradients(x, *xi, *w) else {
             out.min_jacobian = f64::NEG_INFINITY;
             continue;
         };
-        let dv = w * det;
-        // G_a = J⁻ᵀ ∇_ξ φ_a.
-        let g: Vec<Vector3<f64>> = gref
-            .iter()
-            .map(|r| jinv.transpose() * Vector3::new(r[0], r[1], r[2]))
-            .collect();
-        let mut f = Matrix3::identity();
-        for (ua, ga) in u.iter().zip(&g) {
-            f += Vector3::new(ua[0], ua[1], ua[2]) * ga.transpose();
-        }
+        let f = deformation_gradient(u, &g);
         out.min_jacobian = out.min_jacobian.min(f.determinant());
         let c = f.transpose() * f;
         let r = material.response(&c, frame);
         let s = r.stress + active_kpa;
         out.energy += r.energy * dv;
-        for (force, ga) in out.force.iter_mut().zip(&g) {
-            let fa = f * s * ga * dv;
-            for i in 0..3 {
-                force[i] += fa[i];
-            }
+        add_internal_force(&f, &s, &g, dv, |a, i, v| out.force[a][i] += v);
+        let de = strain_variations(&f, &g);
+        add_displacement_stiffness(&mut out.stiffness, &g, &de, &r.tangent, &s, dv);
+    }
+    out
+}
+
+/// At reference point `xi` with weight `w` of an element with nodes `x`: the reference gradients
+/// `G_a = J⁻ᵀ ∇_ξ φ_a` and the volume weight `w·det J`; `None` where J is singular.
+pub(crate) fn reference_gradients(
+    x: &[[f64; 3]; 10],
+    xi: [f64; 3],
+    w: f64,
+) -> Option<([Vector3<f64>; 10], f64)> {
+    let gref = Tet10::grad_ref(xi);
+    let jac = Matrix3::from_fn(|i, k| (0..10).map(|a| x[a][i] * gref[a][k]).sum::<f64>());
+    let jinv = jac.try_inverse()?;
+    let g = gref.map(|r| jinv.transpose() * Vector3::new(r[0], r[1], r[2]));
+    Some((g, w * jac.determinant()))
+}
+
+/// `F = I + Σ_a u_a ⊗ G_a`.
+pub(crate) fn deformation_gradient(u: &[[f64; 3]; 10], g: &[Vector3<f64>; 10]) -> Matrix3<f64> {
+    let mut f = Matrix3::identity();
+    for (ua, ga) in u.iter().zip(g) {
+        f += Vector3::new(ua[0], ua[1], ua[2]) * ga.transpose();
+    }
+    f
+}
+
+/// `f_a,i += (F S G_a)_i dV` through `add(a, i, value)`.
+pub(crate) fn add_internal_force(
+    f: &Matrix3<f64>,
+    s: &Matrix3<f64>,
+    g: &[Vector3<f64>; 10],
+    dv: f64,
+    mut add: impl FnMut(usize, usize, f64),
+) {
+    for (a, ga) in g.iter().enumerate() {
+        let fa = f * s * ga * dv;
+        for i in 0..3 {
+            add(a, i, fa[i]);
         }
-        // B_a,i = ∂E/∂u_a,i = sym(Fᵀ (e_i ⊗ G_a)): the strain variation of dof (a, i).
-        let mut de: Vec<Matrix3<f64>> = Vec::with_capacity(30);
-        for ga in &g {
-            for i in 0..3 {
-                let mut m = Matrix3::zeros();
-                for jj in 0..3 {
-                    for ii in 0..3 {
-                        m[(ii, jj)] = f[(i, ii)] * ga[jj];
-                    }
+    }
+}
+
+/// `B_a,i = ∂E/∂u_a,i = sym(Fᵀ (e_i ⊗ G_a))`: the strain variation of dof `3a + i`.
+pub(crate) fn strain_variations(f: &Matrix3<f64>, g: &[Vector3<f64>; 10]) -> Vec<Matrix3<f64>> {
+    let mut de = Vec::with_capacity(30);
+    for ga in g {
+        for i in 0..3 {
+            let mut m = Matrix3::zeros();
+            for jj in 0..3 {
+                for ii in 0..3 {
+                    m[(ii, jj)] = f[(i, ii)] * ga[jj];
                 }
-                de.push((m + m.transpose()) * 0.5);
             }
+            de.push((m + m.transpose()) * 0.5);
         }
-        let cde: Vec<Matrix3<f64>> = de.iter().map(|d| r.tangent.contract(d)).collect();
-        #[allow(clippy::needless_range_loop)] // p and q are dof indices of two arrays and K.
-        for p in 0..30 {
-            for q in p..30 {
-                let mut k = de[p].component_mul(&cde[q]).sum();
-                let (a, i) = (p / 3, p % 3);
-                let (b, kk) = (q / 3, q % 3);
-                if i == kk {
-                    k += (g[a].transpose() * s * g[b])[0];
-                }
-                out.stiffness[(p, q)] += k * dv;
-                if p != q {
-                    out.stiffness[(q, p)] += k * dv;
-                }
+    }
+    de
+}
+
+/// Adds the material and geometric stiffness of the displacement dofs,
+/// `(B_p : ℂ : B_q + δ_ik G_a·S G_b) dV`, into the leading 30 × 30 block of `k`.
+pub(crate) fn add_displacement_stiffness<const N: usize>(
+    k: &mut SMatrix<f64, N, N>,
+    g: &[Vector3<f64>; 10],
+    de: &[Matrix3<f64>],
+    tangent: &Tangent,
+    s: &Matrix3<f64>,
+    dv: f64,
+) {
+    let cde: Vec<Matrix3<f64>> = de.iter().map(|d| tangent.contract(d)).collect();
+    #[allow(clippy::needless_range_loop)] // p and q are dof indices of two arrays and K.
+    for p in 0..30 {
+        for q in p..30 {
+            let mut v = de[p].component_mul(&cde[q]).sum();
+            if p % 3 == q % 3 {
+                v += (g[p / 3].transpose() * s * g[q / 3])[0];
+            }
+            k[(p, q)] += v * dv;
+            if p != q {
+                k[(q, p)] += v * dv;
             }
         }
     }
-    out
+}
+
+/// A curved 10-node element for the finite-difference tests.
+#[cfg(test)]
+pub(crate) fn test_element() -> [[f64; 3]; 10] {
+    let v = [
+        [0.0, 0.0, 0.0],
+        [2.0, 0.1, 0.0],
+        [0.3, 1.8, 0.1],
+        [0.2, 0.4, 1.5],
+    ];
+    let mut x = [[0.0; 3]; 10];
+    x[..4].copy_from_slice(&v);
+    for (e, [i, j]) in mefi_fem::TET10_EDGES.iter().enumerate() {
+        for k in 0..3 {
+            x[4 + e][k] = 0.5 * (v[*i][k] + v[*j][k]);
+        }
+    }
+    // Curve one edge slightly so the Jacobian varies inside the element.
+    x[4][2] += 0.05;
+    x
 }
 
 #[cfg(test)]
@@ -114,25 +173,6 @@ mod tests {
     use super::*;
     use crate::material::{Guccione, NeoHookeanHgo};
     use mefi_fem::TetQuadrature;
-
-    fn element() -> [[f64; 3]; 10] {
-        let v = [
-            [0.0, 0.0, 0.0],
-            [2.0, 0.1, 0.0],
-            [0.3, 1.8, 0.1],
-            [0.2, 0.4, 1.5],
-        ];
-        let mut x = [[0.0; 3]; 10];
-        x[..4].copy_from_slice(&v);
-        for (e, [i, j]) in mefi_fem::TET10_EDGES.iter().enumerate() {
-            for k in 0..3 {
-                x[4 + e][k] = 0.5 * (v[*i][k] + v[*j][k]);
-            }
-        }
-        // Curve one edge slightly so the Jacobian varies inside the element.
-        x[4][2] += 0.05;
-        x
-    }
 
     fn displacement(scale: f64) -> [[f64; 3]; 10] {
         let mut u = [[0.0; 3]; 10];
@@ -150,7 +190,7 @@ mod tests {
     /// The force is the energy's gradient and the stiffness the force's Jacobian, both by central
     /// differences (step 1e-6 mm; tolerances 1e-6 / 1e-5 relative to the largest entry).
     fn check<M: Hyperelastic>(m: &M) {
-        let x = element();
+        let x = test_element();
         let u = displacement(1.0);
         let fr = Frame {
             f: Vector3::new(1.0, 1.0, 0.0).normalize(),
@@ -210,7 +250,7 @@ mod tests {
     /// displacement field neither (frame-indifference of the element).
     #[test]
     fn rigid_motions_are_force_free() {
-        let x = element();
+        let x = test_element();
         let m = Guccione::land_transversely_isotropic(100.0);
         let rule = TetQuadrature::degree2();
         let fr = Frame::identity();
@@ -232,7 +272,7 @@ mod tests {
     /// (self-equilibrated) and are not all zero.
     #[test]
     fn active_stress_gives_self_equilibrated_forces() {
-        let x = element();
+        let x = test_element();
         let m = Guccione::land_transversely_isotropic(100.0);
         let sa = crate::material::ActiveStressWeights {
             fiber: 1.0,

@@ -14,9 +14,13 @@
 //! (∂J/∂C = J C⁻¹/2, ∂(JC⁻¹)/∂C = J(C⁻¹⊗C⁻¹/2 − 𝕀_{C⁻¹})). W is the deviatoric-agnostic law of
 //! [`Hyperelastic`] without a penalty of its own (`bulk_kpa = 0` for Guccione).
 
-use mefi_fem::{Element, QuadratureRule, Tet10};
+use mefi_fem::QuadratureRule;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
+use crate::element::{
+    add_displacement_stiffness, add_internal_force, deformation_gradient, reference_gradients,
+    strain_variations,
+};
 use crate::material::{Frame, Hyperelastic};
 
 /// Energy, residual (30 displacement + 4 pressure entries) and tangent (34 × 34) of one element.
@@ -47,23 +51,13 @@ pub fn tet10_mixed<M: Hyperelastic>(
         min_jacobian: f64::INFINITY,
     };
     for (xi, w) in rule.points.iter().zip(&rule.weights) {
-        let gref = Tet10::grad_ref(*xi);
-        let jac = Matrix3::from_fn(|i, k| (0..10).map(|a| x[a][i] * gref[a][k]).sum::<f64>());
-        let Some(jinv) = jac.try_inverse() else {
+        let Some((g, dv)) = reference_gradients(x, *xi, *w) else {
             out.min_jacobian = f64::NEG_INFINITY;
             continue;
         };
-        let dv = w * jac.determinant();
-        let g: Vec<Vector3<f64>> = gref
-            .iter()
-            .map(|r| jinv.transpose() * Vector3::new(r[0], r[1], r[2]))
-            .collect();
         let nvert = [1.0 - xi[0] - xi[1] - xi[2], xi[0], xi[1], xi[2]];
         let ph: f64 = nvert.iter().zip(p).map(|(n, p)| n * p).sum();
-        let mut f = Matrix3::identity();
-        for (ua, ga) in u.iter().zip(&g) {
-            f += Vector3::new(ua[0], ua[1], ua[2]) * ga.transpose();
-        }
+        let f = deformation_gradient(u, &g);
         let jdet = f.determinant();
         out.min_jacobian = out.min_jacobian.min(jdet);
         let c = f.transpose() * f;
@@ -77,25 +71,9 @@ pub fn tet10_mixed<M: Hyperelastic>(
         ct.add_outer(ph * jdet, &cinv, &cinv);
         ct.add_symmetric_product(-2.0 * ph * jdet, &cinv);
         out.energy += (r.energy + ph * (jdet - 1.0) - 0.5 * inv_bulk * ph * ph) * dv;
-        // Displacement residual and the pressure coupling vectors J F C⁻¹ G_a.
-        let mut de: Vec<Matrix3<f64>> = Vec::with_capacity(30);
-        let mut coupling: Vec<Vector3<f64>> = Vec::with_capacity(10);
-        for (a, ga) in g.iter().enumerate() {
-            let fa = f * s * ga * dv;
-            for i in 0..3 {
-                out.residual[3 * a + i] += fa[i];
-            }
-            coupling.push(f * cinv * ga * jdet);
-            for i in 0..3 {
-                let mut m = Matrix3::zeros();
-                for jj in 0..3 {
-                    for ii in 0..3 {
-                        m[(ii, jj)] = f[(i, ii)] * ga[jj];
-                    }
-                }
-                de.push((m + m.transpose()) * 0.5);
-            }
-        }
+        add_internal_force(&f, &s, &g, dv, |a, i, v| out.residual[3 * a + i] += v);
+        // The pressure coupling vectors ∂J/∂u_a = J F C⁻¹ G_a.
+        let coupling: Vec<Vector3<f64>> = g.iter().map(|ga| f * cinv * ga * jdet).collect();
         for (b, nb) in nvert.iter().enumerate() {
             out.residual[30 + b] += nb * (jdet - 1.0 - inv_bulk * ph) * dv;
             for (c2, nc) in nvert.iter().enumerate() {
@@ -109,20 +87,8 @@ pub fn tet10_mixed<M: Hyperelastic>(
                 }
             }
         }
-        let cde: Vec<Matrix3<f64>> = de.iter().map(|d| ct.contract(d)).collect();
-        #[allow(clippy::needless_range_loop)] // p and q index two arrays and the tangent.
-        for pp in 0..30 {
-            for qq in pp..30 {
-                let mut k = de[pp].component_mul(&cde[qq]).sum();
-                if pp % 3 == qq % 3 {
-                    k += (g[pp / 3].transpose() * s * g[qq / 3])[0];
-                }
-                out.tangent[(pp, qq)] += k * dv;
-                if pp != qq {
-                    out.tangent[(qq, pp)] += k * dv;
-                }
-            }
-        }
+        let de = strain_variations(&f, &g);
+        add_displacement_stiffness(&mut out.tangent, &g, &de, &ct, &s, dv);
     }
     out
 }
@@ -133,29 +99,11 @@ mod tests {
     use crate::material::Guccione;
     use mefi_fem::TetQuadrature;
 
-    fn element() -> [[f64; 3]; 10] {
-        let v = [
-            [0.0, 0.0, 0.0],
-            [2.0, 0.1, 0.0],
-            [0.3, 1.8, 0.1],
-            [0.2, 0.4, 1.5],
-        ];
-        let mut x = [[0.0; 3]; 10];
-        x[..4].copy_from_slice(&v);
-        for (e, [i, j]) in mefi_fem::TET10_EDGES.iter().enumerate() {
-            for k in 0..3 {
-                x[4 + e][k] = 0.5 * (v[*i][k] + v[*j][k]);
-            }
-        }
-        x[4][2] += 0.05;
-        x
-    }
-
     /// The residual is the gradient of Π in (u, p) and the tangent its Jacobian (central
     /// differences, step 1e-6), for a finite κ and for κ = ∞.
     #[test]
     fn residual_and_tangent_are_consistent() {
-        let x = element();
+        let x = crate::element::test_element();
         let mut u = [[0.0; 3]; 10];
         for (a, ua) in u.iter_mut().enumerate() {
             let t = a as f64;
