@@ -1,7 +1,7 @@
 //! Whole-LV checks: the geometry stage's case-1 LV with the fibre stage's fibres, driven by the
 //! default stimulus, under the monodomain solver.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use mefi_cardiac::{CellModel, Conductivities, Monodomain, MonodomainOptions, StimulusRegion};
@@ -16,13 +16,21 @@ use crate::eikonal::anisotropic_eikonal;
 /// Case 1's myocardium at `level` with the fibre stage's default fibres (helix +60° → −60°):
 /// the mesh the electromechanics stage will run on.
 pub fn fibred_case1(level: u32) -> Result<TetMesh, String> {
+    let tmp = tempfile::tempdir().map_err(|e| format!("temporary folder: {e}"))?;
+    let fdir = fibred_case1_in(tmp.path(), level)?;
+    mefi_mesh::load_tet_mesh(&fdir, "myocardium").map_err(|e| e.to_string())
+}
+
+/// Runs the geometry and fibre stages for case 1 at `level` into `root/geometry` and
+/// `root/fibers` (the latter a `fibers` artifact, as a downstream stage reads it); returns the
+/// fibre folder.
+pub fn fibred_case1_in(root: &Path, level: u32) -> Result<PathBuf, String> {
     let g: GeometryParams = serde_json::from_value(serde_json::json!({
         "lv": {"clinical": {"edv_ml": 117.3, "long_axis_mm": 74.2, "lvid_mm": 54.4,
                              "wt_avg_mm": 6.2, "wt_min_mm": 3.3, "wt_max_mm": 8.4}},
         "write_vtu": false
     }))
     .map_err(|e| format!("geometry parameters: {e}"))?;
-    let tmp = tempfile::tempdir().map_err(|e| format!("temporary folder: {e}"))?;
     let run = |stage: &dyn Fn(&mut Context<'_>) -> Result<(), String>,
                inputs: &Inputs,
                out: &Path|
@@ -42,7 +50,7 @@ pub fn fibred_case1(level: u32) -> Result<TetMesh, String> {
         );
         stage(&mut ctx)
     };
-    let gdir = tmp.path().join("geometry");
+    let gdir = root.join("geometry");
     run(
         &|ctx| {
             GeometryStage
@@ -63,7 +71,7 @@ pub fn fibred_case1(level: u32) -> Result<TetMesh, String> {
             dir: gdir,
         }],
     );
-    let fdir = tmp.path().join("fibers");
+    let fdir = root.join("fibers");
     let p: FibersParams = serde_json::from_value(serde_json::json!({"write_vtu": false}))
         .map_err(|e| format!("fibre parameters: {e}"))?;
     run(
@@ -76,7 +84,7 @@ pub fn fibred_case1(level: u32) -> Result<TetMesh, String> {
         &inputs,
         &fdir,
     )?;
-    mefi_mesh::load_tet_mesh(&fdir, "myocardium").map_err(|e| e.to_string())
+    Ok(fdir)
 }
 
 /// `lv-activation`: case 1's LV, its fibres, the default septal + apical endocardial stimulus and

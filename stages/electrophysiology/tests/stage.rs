@@ -2,8 +2,6 @@
 //! summary, byte-identical artifacts at 1 and 2 threads, and clear errors for bad parameters.
 
 use mefi_electrophysiology::{ElectrophysiologyParams, ElectrophysiologyStage};
-use mefi_fibers::{FibersParams, FibersStage};
-use mefi_geometry::{GeometryParams, GeometryStage};
 use mefi_stage::{Context, InputArtifact, Inputs, Params, Stage, StageError, Summary, Validator};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -32,41 +30,21 @@ fn run<S: Stage>(
     stage.run(p, &mut ctx)
 }
 
-fn slot(name: &str, instance: &str, dir: &Path) -> Inputs {
+/// Case 1's level-1 myocardium with fibres (the geometry and fibre stages, run into `tmp`), as
+/// the `fibers` input slot.
+fn fibred(tmp: &Path) -> Inputs {
+    let fdir = mefi_verification::lv::fibred_case1_in(tmp, 1).unwrap_or_else(|e| panic!("{e}"));
     let mut inputs = Inputs::default();
     inputs.slots.insert(
-        name.into(),
+        "fibers".into(),
         vec![InputArtifact {
-            instance: instance.into(),
+            instance: "fibers/case1@L1".into(),
             case: Some("case1".into()),
             level: Some(1),
-            dir: dir.to_path_buf(),
+            dir: fdir,
         }],
     );
     inputs
-}
-
-/// Case 1's level-1 myocardium with fibres, in `tmp/fibers`.
-fn fibred(tmp: &Path) -> Inputs {
-    let g: GeometryParams = serde_json::from_value(serde_json::json!({
-        "lv": {"clinical": {"edv_ml": 117.3, "long_axis_mm": 74.2, "lvid_mm": 54.4, "wt_avg_mm": 6.2, "wt_min_mm": 3.3, "wt_max_mm": 8.4}},
-        "write_vtu": false
-    }))
-    .expect("geometry params");
-    let gdir = tmp.join("geometry");
-    run(&GeometryStage, &g, &Inputs::default(), Some(1), &gdir).expect("geometry");
-    let f: FibersParams =
-        serde_json::from_value(serde_json::json!({"write_vtu": false})).expect("fibers params");
-    let fdir = tmp.join("fibers");
-    run(
-        &FibersStage,
-        &f,
-        &slot("geometry", "geometry/case1@L1", &gdir),
-        Some(1),
-        &fdir,
-    )
-    .expect("fibers");
-    slot("fibers", "fibers/case1@L1", &fdir)
 }
 
 fn params(extra: serde_json::Value) -> ElectrophysiologyParams {
