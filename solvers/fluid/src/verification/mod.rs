@@ -9,6 +9,22 @@
 //! `womersley`: the same pipe driven by G₀ cos ωt at Womersley number α = 10 (test) and 16
 //! (full; the valve's root is at 17–19): the centreline amplitude and phase against Womersley's
 //! Bessel-function solution, under refinement.
+//!
+//! `schafer-turek-3d-1z` and `schafer-turek-2d-2` ([`schafer_turek`]): the DFG benchmarks of
+//! laminar flow past a circular cylinder (Schäfer & Turek 1996; "Z", Zylinder, is the circular
+//! cylinder, "Q", Quader, the square one). 3D-1Z: steady flow at Re = 20 past the cylinder
+//! spanning a square channel, c_D, c_L and the pressure difference across it against the refined
+//! FeatFlow values (c_D 6.18533), at D/dx = 5 and 10 (f32 storage; f64 once for comparison).
+//! 2D-2: vortex shedding at Re = 100 in a slab one node thick, the Strouhal number and the
+//! drag and lift maxima of a period against the 1996 intervals, at D/dx = 10 (test), 20 and 30
+//! (full, diffusive scaling).
+
+pub mod schafer_turek;
+
+pub use schafer_turek::{
+    SchaferTurek2d2, SchaferTurek3d1z, Shedding2d, Steady3d, shedding_cylinder_2d,
+    steady_cylinder_3d,
+};
 
 use mefi_validation::{Case, CaseError, Criterion, Row, Size};
 
@@ -17,7 +33,12 @@ use crate::solver::{Collision, Lattice, Macroscopic, Population};
 
 /// Every fluid case.
 pub fn cases() -> Vec<Box<dyn Case>> {
-    vec![Box::new(PoiseuillePipe), Box::new(WomersleyPipe)]
+    vec![
+        Box::new(PoiseuillePipe),
+        Box::new(WomersleyPipe),
+        Box::new(SchaferTurek3d1z),
+        Box::new(SchaferTurek2d2),
+    ]
 }
 
 pub struct PoiseuillePipe;

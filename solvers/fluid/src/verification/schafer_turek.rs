@@ -1,0 +1,813 @@
+//! The DFG benchmarks of laminar flow past a circular cylinder in a channel (Schäfer & Turek
+//! 1996, Notes Numer. Fluid Mech. 52:547): ρ = 1 kg/m³, ν = 1e-3 m²/s, a cylinder of diameter
+//! D = 0.1 m in a channel of height H = 0.41 m with no-slip walls, a parabolic inflow and an
+//! outflow at the reference pressure. "Z" (Zylinder) is the circular cylinder of these cases;
+//! "Q" (Quader) the square one, not run here.
+//!
+//! The lattice: dx = D/N, dt = u_lat dx/U_m with the inflow's peak U_m at the lattice velocity
+//! u_lat, ν_lat = ν dt/dx² = u_lat N ν/(U_m D) and τ = 3ν_lat + ½ (the units layer derives them
+//! and checks the Mach number and the density variation). Node i along the flow lies at
+//! x = i dx: the velocity inlet is the plane x = 0 (the profile at the nodes), the outlet the
+//! plane x = L. Across, the fluid nodes lie at (k + δ) dx from the wall with δ ∈ (0, ½] chosen
+//! so both walls are δ beyond the outer nodes: for N a multiple of 10, H/dx = 4.1 N is whole,
+//! δ = ½ and the walls are the box's faces (half-way bounce-back); otherwise a layer of solid
+//! nodes lies beyond each wall and the level set places it (interpolated bounce-back, as the
+//! cylinder). Regularized BGK without the LES closure (laminar flow).
+//!
+//! The outlet's density follows the outgoing plane sound wave (`absorb_sound`): the
+//! lattice fluid is slightly compressible, and with both ends reflecting, the start-up's
+//! pressure waves ring along the channel for ~20,000 steps at N = 10 (measured: c_D still
+//! swings by ±0.3 % after 5,000 steps; with the absorbing outlet ±0.03 % after 3,000). The
+//! density it sets vanishes with the difference of the mass fluxes through the two ends, so the
+//! steady flow is the one with the outlet at the reference pressure.
+//!
+//! Forces by momentum exchange on the cylinder's wall links; c = 2F/(ρŪ²D) in 2-D (per unit
+//! length: the slab is one node thick) and 2F/(ρŪ²DH) in 3-D.
+
+use std::time::Instant;
+
+use mefi_validation::{Case, CaseError, Criterion, Row, Size};
+
+use crate::domain::Domain;
+use crate::lattice::CS2;
+use crate::solver::{BoundaryId, Collision, Lattice, Macroscopic, Population};
+use crate::units::{Limits, PhysicalFlow};
+
+/// Cylinder diameter D (m).
+const DIAMETER_M: f64 = 0.1;
+/// Kinematic viscosity ν (m²/s).
+const NU_M2_PER_S: f64 = 1e-3;
+
+/// The lattice across the channel at D/dx = N: H/dx = 4.1 N, the fluid nodes at (k + δ) dx
+/// from the wall at 0 (k = 0 … m − 1, m = ⌈H/dx⌉, δ = (H/dx − m + 1)/2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Across {
+    /// Box nodes across (the fluid ones, plus a solid layer each side unless δ = ½).
+    nodes: usize,
+    /// The lattice coordinate of the wall at 0; the other lies at `wall + height`.
+    wall: f64,
+    /// H/dx.
+    height: f64,
+}
+
+impl Across {
+    fn new(cells_per_diameter: usize) -> Across {
+        let height = (41 * cells_per_diameter) as f64 / 10.0;
+        let fluid = (height - 1e-9).ceil() as usize;
+        let first = 0.5 * (height - (fluid - 1) as f64);
+        if (first - 0.5).abs() < 1e-9 {
+            Across {
+                nodes: fluid,
+                wall: -0.5,
+                height,
+            }
+        } else {
+            Across {
+                nodes: fluid + 2,
+                wall: 1.0 - first,
+                height,
+            }
+        }
+    }
+
+    /// The level set of the walls at lattice coordinate `c`: negative between them.
+    fn outside(&self, c: f64) -> f64 {
+        (self.wall - c).max(c - self.wall - self.height)
+    }
+
+    /// The distance of lattice coordinate `c` from the wall at 0, over H.
+    fn fraction(&self, c: f64) -> f64 {
+        (c - self.wall) / self.height
+    }
+
+    /// The lattice coordinate at `y` metres from the wall at 0.
+    fn at(&self, y_m: f64, dx: f64) -> f64 {
+        self.wall + y_m / dx
+    }
+}
+
+/// δρ at the lattice point `p` by trilinear interpolation of the nodes around it (each with a
+/// non-zero weight must be fluid).
+fn density_at<P: Population>(lattice: &Lattice<P>, p: [f64; 3]) -> Result<f64, String> {
+    let d = &lattice.domain;
+    let base = p.map(f64::floor);
+    let t = [p[0] - base[0], p[1] - base[1], p[2] - base[2]];
+    let mut value = 0.0;
+    for corner in 0..8 {
+        let mut w = 1.0;
+        let mut node = [0usize; 3];
+        for a in 0..3 {
+            let up = (corner >> a) & 1 == 1;
+            w *= if up { t[a] } else { 1.0 - t[a] };
+            let mut i = base[a] as i64 + up as i64;
+            if d.periodic[a] {
+                i = i.rem_euclid(d.dims[a] as i64);
+            }
+            node[a] = i.clamp(0, d.dims[a] as i64 - 1) as usize;
+            if w != 0.0 && !(0..d.dims[a] as i64).contains(&i) {
+                return Err(format!("the probe {p:?} lies outside the lattice"));
+            }
+        }
+        if w == 0.0 {
+            continue;
+        }
+        if d.is_solid(d.index(node[0], node[1], node[2])) {
+            return Err(format!("the probe {p:?} touches the solid node {node:?}"));
+        }
+        value += w * lattice.node_macroscopic(node[0], node[1], node[2]).drho;
+    }
+    Ok(value)
+}
+
+/// δρ at the wall point `wall` (lattice units) extrapolated along x from the fluid on the side
+/// `side` (−1: upstream, +1: downstream): the parabola through the values 1, 2 and 3 cells
+/// away, δρ_w = 3δρ₁ − 3δρ₂ + δρ₃ (error O(dx³)).
+fn density_at_wall<P: Population>(
+    lattice: &Lattice<P>,
+    wall: [f64; 3],
+    side: f64,
+) -> Result<f64, String> {
+    let mut at = [0.0; 3];
+    for (k, v) in at.iter_mut().enumerate() {
+        let s = side * (k + 1) as f64;
+        *v = density_at(lattice, [wall[0] + s, wall[1], wall[2]])?;
+    }
+    Ok(3.0 * at[0] - 3.0 * at[1] + at[2])
+}
+
+/// The fluid nodes of the plane x.
+fn plane<P: Population>(lattice: &Lattice<P>, x: usize) -> Vec<[usize; 3]> {
+    let d = &lattice.domain;
+    let [_, ny, nz] = d.dims;
+    (0..nz)
+        .flat_map(|z| (0..ny).map(move |y| [x, y, z]))
+        .filter(|n| !d.is_solid(d.index(n[0], n[1], n[2])))
+        .collect()
+}
+
+/// The open ends of a channel along x: a velocity inlet on the fluid nodes of the plane x = 0,
+/// u_x = `inflow(y, z)`, and a pressure outlet on those of x = n_x − 1.
+struct Ends {
+    outlet: BoundaryId,
+    inlet_nodes: Vec<[usize; 3]>,
+    /// The fluid nodes of the plane next to the outlet.
+    before_outlet: Vec<[usize; 3]>,
+}
+
+impl Ends {
+    fn new<P: Population>(
+        lattice: &mut Lattice<P>,
+        inflow: impl Fn(usize, usize) -> f64,
+    ) -> Result<Ends, String> {
+        let nx = lattice.domain.dims[0];
+        let inlet_nodes = plane(lattice, 0);
+        let velocity: Vec<[f64; 3]> = inlet_nodes
+            .iter()
+            .map(|n| [inflow(n[1], n[2]), 0.0, 0.0])
+            .collect();
+        let outlet_nodes = plane(lattice, nx - 1);
+        let before_outlet = plane(lattice, nx - 2);
+        let inlet = lattice
+            .add_velocity_inlet(inlet_nodes.clone(), [1, 0, 0])
+            .map_err(|e| e.to_string())?;
+        lattice
+            .set_inlet_velocity(inlet, &velocity)
+            .map_err(|e| e.to_string())?;
+        let outlet = lattice
+            .add_pressure_outlet(outlet_nodes, [-1, 0, 0])
+            .map_err(|e| e.to_string())?;
+        Ok(Ends {
+            outlet,
+            inlet_nodes,
+            before_outlet,
+        })
+    }
+}
+
+/// The mass flux Σ ρu_x over `nodes` (lattice units).
+fn mass_flux<P: Population>(lattice: &Lattice<P>, nodes: &[[usize; 3]]) -> f64 {
+    nodes
+        .iter()
+        .map(|n| {
+            let m = lattice.node_macroscopic(n[0], n[1], n[2]);
+            (1.0 + m.drho) * m.u[0]
+        })
+        .sum()
+}
+
+/// Sets the outlet's density so that outgoing plane sound waves leave the channel:
+/// δρ_out = (M_out − M_in)/(c_s A), with M the mass flux Σ ρu_x through the inlet and through
+/// the plane next to the outlet and A the nodes of a plane. A plane wave running out carries
+/// u′ = c_s δρ′ (lattice units, ρ ≈ 1), so this is the characteristic condition for the plane
+/// mode (Thompson 1987, J. Comput. Phys. 68:1); it is zero once the same mass flows through both
+/// ends, as in a steady state. Returns the density set.
+fn absorb_sound<P: Population>(lattice: &mut Lattice<P>, ends: &Ends) -> f64 {
+    let drho = (mass_flux(lattice, &ends.before_outlet) - mass_flux(lattice, &ends.inlet_nodes))
+        / (CS2.sqrt() * ends.inlet_nodes.len() as f64);
+    lattice
+        .set_outlet_density(ends.outlet, drho)
+        .expect("the outlet is a pressure boundary");
+    drho
+}
+
+/// What one DFG 3D-1Z run gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Steady3d {
+    pub cells_per_diameter: usize,
+    pub u_max_lattice: f64,
+    pub tau: f64,
+    pub fluid_nodes: usize,
+    pub steps: usize,
+    /// c_D = 2F_D/(ρŪ²DH).
+    pub drag: f64,
+    /// c_L = 2F_L/(ρŪ²DH), F_L along y.
+    pub lift: f64,
+    /// p(0.45, 0.2, 0.205) − p(0.55, 0.2, 0.205) (Pa).
+    pub pressure_difference_pa: f64,
+    /// c_D every [`DRAG_EVERY`] steps.
+    pub drag_history: Vec<f64>,
+    /// (max − min)/c_D over the last acoustic round trip of the channel.
+    pub drag_spread: f64,
+    /// The outlet's δρ at the end (zero in a steady state).
+    pub outlet_drho: f64,
+    /// Wall-clock time of the run (s).
+    pub seconds: f64,
+}
+
+/// Steps between two evaluations of the drag while waiting for the steady state.
+pub const DRAG_EVERY: usize = 50;
+
+/// DFG 3D-1Z at D/dx = `cells_per_diameter` with the inflow's peak at `u_max_lattice`: the
+/// channel 2.5 × 0.41 × 0.41 m, the cylinder's axis along z through (x, y) = (0.5, 0.2), inflow
+/// u = 16 U_m y z (H − y)(H − z)/H⁴ with U_m = 0.45 m/s (Ū = 4U_m/9 = 0.2 m/s, Re = ŪD/ν = 20).
+/// Starts from the inflow profile everywhere with the square duct's pressure gradient; steady
+/// once c_D's spread over one acoustic round trip of the channel, 2L/c_s, is below `steady`
+/// (relative); an error if it is not within `max_steps` or the flow diverges.
+pub fn steady_cylinder_3d<P: Population>(
+    cells_per_diameter: usize,
+    u_max_lattice: f64,
+    steady: f64,
+    max_steps: usize,
+) -> Result<Steady3d, String> {
+    let start = Instant::now();
+    let n = cells_per_diameter;
+    let across = Across::new(n);
+    let dims = [25 * n + 1, across.nodes, across.nodes];
+    let dx = DIAMETER_M / n as f64;
+    let units = PhysicalFlow {
+        dx_m: dx,
+        kinematic_viscosity_m2_per_s: NU_M2_PER_S,
+        density_kg_per_m3: 1.0,
+        peak_velocity_m_per_s: 0.45,
+        // Δp across the cylinder (0.171 Pa) and the duct's drop over 2.5 m (0.085 Pa).
+        max_pressure_jump_pa: 0.3,
+    }
+    .lattice_units(u_max_lattice, &Limits::default())
+    .map_err(|e| e.to_string())?;
+    let mean = 4.0 / 9.0 * u_max_lattice;
+    let axis = [0.5 / dx, across.at(0.2, dx)];
+    let radius = 0.5 * n as f64;
+    let cylinder =
+        move |p: [f64; 3]| radius - ((p[0] - axis[0]).powi(2) + (p[1] - axis[1]).powi(2)).sqrt();
+    let domain = Domain::from_level_set(dims, [false; 3], |p| {
+        cylinder(p)
+            .max(across.outside(p[1]))
+            .max(across.outside(p[2]))
+    });
+    let fluid_nodes = domain.fluid_count();
+    let mut lattice = Lattice::<P>::new(
+        domain,
+        Collision {
+            tau: units.tau,
+            smagorinsky: 0.0,
+            body_force: [0.0; 3],
+        },
+    );
+    let inflow = |y: usize, z: usize| {
+        let (s, t) = (across.fraction(y as f64), across.fraction(z as f64));
+        16.0 * u_max_lattice * s * t * (1.0 - s) * (1.0 - t)
+    };
+    // The fully developed square duct: −dp/dx = 28.45 ρνŪ/H² (Shah & London 1978, f Re = 56.91
+    // on the hydraulic diameter H); δρ = 3p in lattice units.
+    let gradient = 3.0 * 28.45 * units.nu_lattice * mean / across.height.powi(2);
+    let outlet_x = (dims[0] - 1) as f64;
+    lattice.initialize(|x, y, z| Macroscopic {
+        drho: gradient * (outlet_x - x as f64),
+        u: [inflow(y, z), 0.0, 0.0],
+    });
+    let ends = Ends::new(&mut lattice, inflow)?;
+    let in_channel = |c: i64| across.outside(c as f64) < 0.0;
+    let on_cylinder = |s: [i64; 3]| {
+        (0..dims[0] as i64).contains(&s[0])
+            && in_channel(s[1])
+            && in_channel(s[2])
+            && cylinder([s[0] as f64, s[1] as f64, s[2] as f64]) >= 0.0
+    };
+    let scale = 2.0 / (mean * mean * n as f64 * across.height);
+    let round_trip = (2.0 * outlet_x / CS2.sqrt()).ceil() as usize;
+    let window = round_trip.div_ceil(DRAG_EVERY);
+    let mut drag_history = Vec::new();
+    let mut outlet_drho = 0.0;
+    let mut steps = 0;
+    let drag_spread = loop {
+        for _ in 0..DRAG_EVERY {
+            outlet_drho = absorb_sound(&mut lattice, &ends);
+            lattice.step();
+        }
+        steps += DRAG_EVERY;
+        let drag = scale * lattice.wall_force(on_cylinder)[0];
+        if !drag.is_finite() {
+            return Err(format!(
+                "D/dx = {n}: the flow diverged (c_D = {drag} after {steps} steps)"
+            ));
+        }
+        drag_history.push(drag);
+        let spread = match drag_history.len().checked_sub(window + 1) {
+            Some(from) => {
+                let last = &drag_history[from..];
+                let hi = last.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let lo = last.iter().copied().fold(f64::INFINITY, f64::min);
+                (hi - lo) / drag.abs()
+            }
+            None => f64::INFINITY,
+        };
+        if spread < steady {
+            break spread;
+        }
+        if steps >= max_steps {
+            return Err(format!(
+                "D/dx = {n}: no steady state within {max_steps} steps: c_D = {drag:.5} spreads by \
+                 {spread:.1e} (relative) over the last {} steps, more than {steady:.0e}",
+                window * DRAG_EVERY
+            ));
+        }
+    };
+    let f = lattice.wall_force(on_cylinder);
+    let (y, z) = (across.at(0.2, dx), across.at(0.205, dx));
+    let front = density_at_wall(&lattice, [0.45 / dx, y, z], -1.0)?;
+    let rear = density_at_wall(&lattice, [0.55 / dx, y, z], 1.0)?;
+    Ok(Steady3d {
+        cells_per_diameter: n,
+        u_max_lattice,
+        tau: units.tau,
+        fluid_nodes,
+        steps,
+        drag: scale * f[0],
+        lift: scale * f[1],
+        pressure_difference_pa: (front - rear) * units.pressure_scale_pa(),
+        drag_history,
+        drag_spread,
+        outlet_drho,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// A lift period starts where c_L rises through zero after a dip below −this: the start-up's
+/// sound makes c_L flicker about zero before the shedding sets in.
+const LIFT_DIP: f64 = 0.1;
+
+/// What one DFG 2D-2 run gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shedding2d {
+    pub cells_per_diameter: usize,
+    pub u_max_lattice: f64,
+    pub tau: f64,
+    pub fluid_nodes: usize,
+    pub steps: usize,
+    /// St = D f/Ū from the lift's period.
+    pub strouhal: f64,
+    /// The largest c_D = 2F_D/(ρŪ²D) in a period (the mean over the measured periods).
+    pub drag_max: f64,
+    /// The largest and the smallest c_L = 2F_L/(ρŪ²D) in a period (likewise), F_L along z.
+    pub lift_max: f64,
+    pub lift_min: f64,
+    /// The lift's mean period (steps) and the periods measured.
+    pub period_steps: f64,
+    pub periods: usize,
+    /// The relative changes of the mean period and of the mean drag and lift maxima from the
+    /// `periods` periods before.
+    pub period_change: f64,
+    pub drag_max_change: f64,
+    pub lift_max_change: f64,
+    pub seconds: f64,
+}
+
+/// The up-crossings of zero by the samples `s` (one per step) that follow a dip below
+/// −`depth` (so that noise about zero does not count), at times interpolated linearly.
+fn up_crossings(s: &[f64], depth: f64) -> Vec<f64> {
+    let mut armed = false;
+    let mut out = Vec::new();
+    for k in 1..s.len() {
+        armed |= s[k] < -depth;
+        if armed && s[k - 1] < 0.0 && s[k] >= 0.0 {
+            out.push((k - 1) as f64 + s[k - 1] / (s[k - 1] - s[k]));
+            armed = false;
+        }
+    }
+    out
+}
+
+/// The largest of the samples `s[from..to]`, refined by the parabola through it and its
+/// neighbours.
+fn peak(s: &[f64], from: usize, to: usize) -> f64 {
+    let k = (from..to)
+        .max_by(|&a, &b| s[a].total_cmp(&s[b]))
+        .expect("a non-empty range");
+    if k == 0 || k + 1 >= s.len() {
+        return s[k];
+    }
+    let (a, b, c) = (s[k - 1], s[k], s[k + 1]);
+    let curvature = a - 2.0 * b + c;
+    if curvature >= 0.0 {
+        return b;
+    }
+    b - 0.125 * (c - a).powi(2) / curvature
+}
+
+/// Over the periods between the crossing times `t`: the mean period and the means of the
+/// per-period maxima of `drag`, of `lift` and of −`lift`.
+fn period_means(t: &[f64], drag: &[f64], lift: &[f64]) -> [f64; 4] {
+    let negative: Vec<f64> = lift.iter().map(|v| -v).collect();
+    let periods = (t.len() - 1) as f64;
+    let mut m = [(t[t.len() - 1] - t[0]) / periods, 0.0, 0.0, 0.0];
+    for w in t.windows(2) {
+        let (from, to) = (w[0].ceil() as usize, w[1].ceil() as usize);
+        m[1] += peak(drag, from, to) / periods;
+        m[2] += peak(lift, from, to) / periods;
+        m[3] -= peak(&negative, from, to) / periods;
+    }
+    m
+}
+
+/// DFG 2D-2 at D/dx = `cells_per_diameter` with the inflow's peak at `u_max_lattice`: the
+/// channel 2.2 × 0.41 m, the cylinder's axis through (0.2, 0.2), inflow u = 4U_m y(H − y)/H²
+/// with U_m = 1.5 m/s (Ū = 2U_m/3 = 1 m/s, Re = 100), in a slab one node thick and periodic
+/// across it. The channel's height is the lattice's z axis and the slab the y axis: the update
+/// runs z planes in parallel, so a slab thin in z would run on one thread. Starts from the
+/// inflow profile everywhere with plane Poiseuille flow's pressure gradient; c_D and c_L every
+/// step. The lift's periods run between its up-crossings of zero; once the mean period and the
+/// mean drag and lift maxima of the last `periods` periods differ from those of the `periods`
+/// before by less than `periodic` (relative), the last are the measurement; an error if that
+/// does not happen within `max_steps` or the flow diverges.
+pub fn shedding_cylinder_2d<P: Population>(
+    cells_per_diameter: usize,
+    u_max_lattice: f64,
+    periods: usize,
+    periodic: f64,
+    max_steps: usize,
+) -> Result<Shedding2d, String> {
+    let start = Instant::now();
+    let n = cells_per_diameter;
+    let across = Across::new(n);
+    let dims = [22 * n + 1, 1, across.nodes];
+    let dx = DIAMETER_M / n as f64;
+    let units = PhysicalFlow {
+        dx_m: dx,
+        kinematic_viscosity_m2_per_s: NU_M2_PER_S,
+        density_kg_per_m3: 1.0,
+        peak_velocity_m_per_s: 1.5,
+        // Δp across the cylinder (up to 2.5 Pa) and the channel's drop over 2.2 m (0.16 Pa).
+        max_pressure_jump_pa: 3.0,
+    }
+    .lattice_units(u_max_lattice, &Limits::default())
+    .map_err(|e| e.to_string())?;
+    let mean = 2.0 / 3.0 * u_max_lattice;
+    let axis = [0.2 / dx, across.at(0.2, dx)];
+    let radius = 0.5 * n as f64;
+    let cylinder =
+        move |p: [f64; 3]| radius - ((p[0] - axis[0]).powi(2) + (p[2] - axis[1]).powi(2)).sqrt();
+    let domain = Domain::from_level_set(dims, [false, true, false], |p| {
+        cylinder(p).max(across.outside(p[2]))
+    });
+    let fluid_nodes = domain.fluid_count();
+    let mut lattice = Lattice::<P>::new(
+        domain,
+        Collision {
+            tau: units.tau,
+            smagorinsky: 0.0,
+            body_force: [0.0; 3],
+        },
+    );
+    let inflow = |_: usize, z: usize| {
+        let s = across.fraction(z as f64);
+        4.0 * u_max_lattice * s * (1.0 - s)
+    };
+    // Plane Poiseuille flow: −dp/dx = 12ρνŪ/H².
+    let gradient = 3.0 * 12.0 * units.nu_lattice * mean / across.height.powi(2);
+    let outlet_x = (dims[0] - 1) as f64;
+    lattice.initialize(|x, y, z| Macroscopic {
+        drho: gradient * (outlet_x - x as f64),
+        u: [inflow(y, z), 0.0, 0.0],
+    });
+    let ends = Ends::new(&mut lattice, inflow)?;
+    let on_cylinder = |s: [i64; 3]| {
+        (0..dims[0] as i64).contains(&s[0])
+            && across.outside(s[2] as f64) < 0.0
+            && cylinder([s[0] as f64, s[1] as f64, s[2] as f64]) >= 0.0
+    };
+    let scale = 2.0 / (mean * mean * n as f64);
+    let (mut drag, mut lift) = (Vec::new(), Vec::new());
+    // Look for the periodic state about every period (St ≈ 0.3).
+    let check_every = (n as f64 / (0.3 * mean)) as usize;
+    loop {
+        absorb_sound(&mut lattice, &ends);
+        lattice.step();
+        let f = lattice.wall_force(on_cylinder);
+        drag.push(scale * f[0]);
+        lift.push(scale * f[2]);
+        let steps = drag.len();
+        if !(f[0].is_finite() && f[2].is_finite()) {
+            return Err(format!("D/dx = {n}: the flow diverged after {steps} steps"));
+        }
+        if steps % check_every != 0 {
+            continue;
+        }
+        let crossings = up_crossings(&lift, LIFT_DIP);
+        if let Some(first) = crossings.len().checked_sub(2 * periods + 1) {
+            let before = period_means(&crossings[first..=first + periods], &drag, &lift);
+            let last = period_means(&crossings[first + periods..], &drag, &lift);
+            let change = |k: usize| ((last[k] - before[k]) / last[k]).abs();
+            let (period_change, drag_max_change, lift_max_change) =
+                (change(0), change(1), change(2));
+            if period_change < periodic && drag_max_change < periodic && lift_max_change < periodic
+            {
+                return Ok(Shedding2d {
+                    cells_per_diameter: n,
+                    u_max_lattice,
+                    tau: units.tau,
+                    fluid_nodes,
+                    steps,
+                    strouhal: n as f64 / (last[0] * mean),
+                    drag_max: last[1],
+                    lift_max: last[2],
+                    lift_min: last[3],
+                    period_steps: last[0],
+                    periods,
+                    period_change,
+                    drag_max_change,
+                    lift_max_change,
+                    seconds: start.elapsed().as_secs_f64(),
+                });
+            }
+        }
+        if steps >= max_steps {
+            return Err(format!(
+                "D/dx = {n}: no periodic shedding within {max_steps} steps ({} lift periods)",
+                crossings.len().saturating_sub(1)
+            ));
+        }
+    }
+}
+
+/// DFG 3D-1Z: steady flow at Re = 20 past the circular cylinder spanning the square channel.
+pub struct SchaferTurek3d1z;
+
+/// The inflow's lattice peak in 3-D: Ma = √3 u = 0.17, the usual limit, fixed under refinement.
+/// Lowering it to 0.05 at D/dx = 10 moved c_D from +5.3 % to +3.8 % at twice the steps: the
+/// spatial error dominates.
+const U_LATTICE_3D: f64 = 0.1;
+
+/// c_D's spread over one acoustic round trip of the channel that counts as steady.
+const STEADY: f64 = 1e-5;
+
+/// The refined 3D-1Z values: John 2002 (Int. J. Numer. Meth. Fluids 40:775), confirmed by
+/// Bayraktar, Mierka & Turek 2012 (Int. J. Comput. Sci. Eng. 7:253) with FeatFlow.
+const DRAG_3D: f64 = 6.18533;
+const LIFT_3D: f64 = 0.009401;
+const PRESSURE_DIFFERENCE_3D_PA: f64 = 0.171007;
+
+impl SchaferTurek3d1z {
+    /// D/dx of each size, coarse to fine.
+    pub fn resolutions(size: Size) -> Vec<usize> {
+        match size {
+            Size::Test => vec![5],
+            Size::Full => vec![5, 10],
+        }
+    }
+}
+
+const NAME_3D: &str = "schafer-turek-3d-1z";
+
+impl Case for SchaferTurek3d1z {
+    fn name(&self) -> &'static str {
+        NAME_3D
+    }
+
+    fn description(&self) -> &'static str {
+        "DFG 3D-1Z (Schäfer & Turek 1996): steady flow at Re = 20 past the circular cylinder across a square channel; c_D, c_L and Δp against the refined FeatFlow values, under refinement; f32 storage against f64"
+    }
+
+    fn run(&self, size: Size) -> Result<Vec<Row>, CaseError> {
+        let resolutions = Self::resolutions(size);
+        let results = resolutions
+            .iter()
+            .map(|&n| steady_cylinder_3d::<f32>(n, U_LATTICE_3D, STEADY, 1500 * n))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| CaseError::new(NAME_3D, e))?;
+        let source = "John 2002; Bayraktar, Mierka & Turek 2012 (FeatFlow): c_D 6.18533, c_L 0.009401, Δp 0.171007 Pa";
+        // At D/dx = 5 (2.5 cells on the radius) the case is a check that the set-up runs to a
+        // steady state near the benchmark (measured c_D +14.4 %, Δp +25 %); the issue asks for
+        // c_D within 2 %, and the 1996 interval for Δp, 0.165–0.175 Pa, spans ±3 %.
+        let (drag_tol, dp_tol) = match size {
+            Size::Test => (0.2, 0.3),
+            Size::Full => (0.02, 0.03),
+        };
+        let mut rows = Vec::new();
+        for (k, r) in results.iter().enumerate() {
+            let finest = k + 1 == results.len();
+            let judged = |c| if finest { c } else { Criterion::Reported };
+            let note = format!(
+                "D/dx = {}, {} fluid nodes, u_max,lat = {}, τ = {:.4}, f32 storage; steady after {} steps (c_D's spread over an acoustic round trip {:.1e}; outlet δρ {:.1e}); {:.0} s",
+                r.cells_per_diameter,
+                r.fluid_nodes,
+                r.u_max_lattice,
+                r.tau,
+                r.steps,
+                r.drag_spread,
+                r.outlet_drho,
+                r.seconds
+            );
+            let n = r.cells_per_diameter;
+            rows.push(
+                Row::new(NAME_3D, format!("c_D@D/dx={n}"), "1", DRAG_3D, r.drag, drag_tol, judged(Criterion::Relative), source, size)
+                    .note(if finest {
+                        format!("within {} % (Test: a coarse smoke check; Full: the issue's 2 %, which needs about D/dx = 20, some 30 min on 2 cores, out of this case's budget); {note}", 100.0 * drag_tol)
+                    } else {
+                        note.clone()
+                    }),
+            );
+            rows.push(
+                Row::new(NAME_3D, format!("c_L@D/dx={n}"), "1", LIFT_3D, r.lift, 0.0, Criterion::Reported, source, size)
+                    .note(format!("c_L is 0.15 % of c_D, set by the cylinder's 5 mm offset below the centreline: reported, too small for these grids to resolve; {note}")),
+            );
+            rows.push(
+                Row::new(NAME_3D, format!("delta_p@D/dx={n}"), "Pa", PRESSURE_DIFFERENCE_3D_PA, r.pressure_difference_pa, dp_tol, judged(Criterion::Relative), source, size)
+                    .note(format!("p(0.45, 0.2, 0.205) − p(0.55, 0.2, 0.205): each the parabola through the fluid 1, 2, 3 cells from the surface along x, extrapolated to it; {note}")),
+            );
+        }
+        if let [.., coarse, fine] = &results[..] {
+            let error = |r: &Steady3d| (r.drag / DRAG_3D - 1.0).abs();
+            let order = (error(coarse) / error(fine)).ln()
+                / (fine.cells_per_diameter as f64 / coarse.cells_per_diameter as f64).ln();
+            rows.push(
+                Row::new(NAME_3D, "c_D_error_refinement", "1", 0.0, error(fine), error(coarse), Criterion::AtMost, "convergence under refinement", size)
+                    .note(format!(
+                        "|c_D/c_D,ref − 1| at D/dx = {} at most the one at D/dx = {} (observed order {order:.2}; u_lat fixed: an O(Ma²) part does not fall)",
+                        fine.cells_per_diameter, coarse.cells_per_diameter
+                    )),
+            );
+        }
+        let coarse = &results[0];
+        let double = steady_cylinder_3d::<f64>(
+            coarse.cells_per_diameter,
+            U_LATTICE_3D,
+            STEADY,
+            1500 * coarse.cells_per_diameter,
+        )
+        .map_err(|e| CaseError::new(NAME_3D, e))?;
+        rows.push(
+            Row::new(NAME_3D, format!("c_D_f64@D/dx={}", coarse.cells_per_diameter), "1", coarse.drag, double.drag, STEADY, Criterion::Relative, "the same run with f32 storage", size)
+                .note(format!(
+                    "f64 storage (f32 in the other rows: the shifted populations f_i − w_i, f64 arithmetic): within the steady criterion's {STEADY:.0e} of the f32 run (measured 6e-8 at D/dx = 5, 3e-8 at 10); {} steps, {:.0} s",
+                    double.steps, double.seconds
+                )),
+        );
+        Ok(rows)
+    }
+}
+
+/// DFG 2D-2: periodic vortex shedding at Re = 100 behind the cylinder in the plane channel.
+pub struct SchaferTurek2d2;
+
+/// The 1996 reference intervals of 2D-2 (Schäfer & Turek 1996): St 0.295–0.305,
+/// c_D,max 3.22–3.24, c_L,max 0.99–1.01; their midpoints.
+const STROUHAL_2D: f64 = 0.300;
+const DRAG_MAX_2D: f64 = 3.23;
+const LIFT_MAX_2D: f64 = 1.00;
+
+/// Measured periods per group, and the change between two groups that counts as periodic. The
+/// shedding sets in after about 5 periods, the lift maxima settle to 0.1 % within 20, the drag
+/// maxima later (at D/dx = 20: +0.8 % after 14 periods, +0.03 % after 22).
+const SHEDDING_PERIODS: usize = 4;
+const PERIODIC: f64 = 1e-3;
+
+impl SchaferTurek2d2 {
+    /// (D/dx, u_max,lat) of each size, coarse to fine: at Full, u_lat ∝ 1/N keeps τ = 0.54
+    /// (diffusive scaling), so that the compressibility error O(Ma²) falls with the spatial one;
+    /// at u_lat = 0.1 it stays (measured c_D,max +3.9 % at D/dx = 20, +3.4 % at 40).
+    pub fn runs(size: Size) -> Vec<(usize, f64)> {
+        match size {
+            Size::Test => vec![(10, 0.1)],
+            Size::Full => vec![(20, 0.1), (30, 0.1 * 20.0 / 30.0)],
+        }
+    }
+}
+
+const NAME_2D: &str = "schafer-turek-2d-2";
+
+impl Case for SchaferTurek2d2 {
+    fn name(&self) -> &'static str {
+        NAME_2D
+    }
+
+    fn description(&self) -> &'static str {
+        "DFG 2D-2 (Schäfer & Turek 1996): vortex shedding at Re = 100 behind a circular cylinder in a channel, quasi-2-D slab; Strouhal number and the drag and lift maxima against the 1996 intervals, under refinement"
+    }
+
+    fn run(&self, size: Size) -> Result<Vec<Row>, CaseError> {
+        let runs = Self::runs(size);
+        let results = runs
+            .iter()
+            .map(|&(n, u)| {
+                // 60 periods at St ≈ 0.3: the shedding settles within 25.
+                let max_steps = (60.0 * n as f64 / (0.3 * 2.0 / 3.0 * u)) as usize;
+                shedding_cylinder_2d::<f32>(n, u, SHEDDING_PERIODS, PERIODIC, max_steps)
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| CaseError::new(NAME_2D, e))?;
+        let source = "Schäfer & Turek 1996, 2D-2: St 0.295–0.305, c_D,max 3.22–3.24, c_L,max 0.99–1.01 (midpoints)";
+        // St: the reference interval at every size. c_D,max and c_L,max: the issue's 3 % at Full;
+        // at Test (D/dx = 10, τ = 0.52) the measured +10.8 % and −5.4 % with margin.
+        let (drag_tol, lift_tol) = match size {
+            Size::Test => (0.15, 0.08),
+            Size::Full => (0.03, 0.03),
+        };
+        let mut rows = Vec::new();
+        for (k, r) in results.iter().enumerate() {
+            let finest = k + 1 == results.len();
+            let judged = |c| if finest { c } else { Criterion::Reported };
+            let note = format!(
+                "D/dx = {}, {} fluid nodes, u_max,lat = {:.4}, τ = {:.3}, f32 storage; {} periods of {:.1} steps measured after {} steps (their mean period, c_D,max and c_L,max within {:.1e}, {:.1e} and {:.1e} of the {} before); c_L,min {:.4}; {:.0} s",
+                r.cells_per_diameter,
+                r.fluid_nodes,
+                r.u_max_lattice,
+                r.tau,
+                r.periods,
+                r.period_steps,
+                r.steps,
+                r.period_change,
+                r.drag_max_change,
+                r.lift_max_change,
+                r.periods,
+                r.lift_min,
+                r.seconds
+            );
+            let n = r.cells_per_diameter;
+            rows.push(
+                Row::new(NAME_2D, format!("strouhal@D/dx={n}"), "1", STROUHAL_2D, r.strouhal, 0.005 / STROUHAL_2D, judged(Criterion::Relative), source, size)
+                    .note(format!("St = D f/Ū from the lift's period (up-crossings of zero, interpolated); within the interval 0.295–0.305; {note}")),
+            );
+            rows.push(
+                Row::new(NAME_2D, format!("c_D_max@D/dx={n}"), "1", DRAG_MAX_2D, r.drag_max, drag_tol, judged(Criterion::Relative), source, size)
+                    .note(format!("the largest c_D = 2F_D/(ρŪ²D) in a period (parabola through the largest sample and its neighbours), mean over the periods; within {} %; {note}", 100.0 * drag_tol)),
+            );
+            rows.push(
+                Row::new(
+                    NAME_2D,
+                    format!("c_L_max@D/dx={n}"),
+                    "1",
+                    LIFT_MAX_2D,
+                    r.lift_max,
+                    lift_tol,
+                    judged(Criterion::Relative),
+                    source,
+                    size,
+                )
+                .note(format!(
+                    "the largest c_L = 2F_L/(ρŪ²D) in a period, likewise; within {} %; {note}",
+                    100.0 * lift_tol
+                )),
+            );
+        }
+        if let [.., coarse, fine] = &results[..] {
+            let error = |r: &Shedding2d| (r.drag_max / DRAG_MAX_2D - 1.0).abs();
+            rows.push(
+                Row::new(
+                    NAME_2D,
+                    "c_D_max_error_refinement",
+                    "1",
+                    0.0,
+                    error(fine),
+                    error(coarse),
+                    Criterion::AtMost,
+                    "convergence under refinement",
+                    size,
+                )
+                .note(format!(
+                    "|c_D,max/3.23 − 1| at D/dx = {} at most the one at D/dx = {}",
+                    fine.cells_per_diameter, coarse.cells_per_diameter
+                )),
+            );
+            let r = (fine.cells_per_diameter as f64 / coarse.cells_per_diameter as f64).powi(2);
+            let extrapolated = (r * fine.drag_max - coarse.drag_max) / (r - 1.0);
+            rows.push(
+                Row::new(NAME_2D, "c_D_max_extrapolated", "1", DRAG_MAX_2D, extrapolated, 0.0, Criterion::Reported, source, size)
+                    .note(format!(
+                        "Richardson's extrapolation of c_D,max from D/dx = {} and {} at second order (diffusive scaling: the O(dx²) and O(Ma²) errors both fall as N⁻²)",
+                        coarse.cells_per_diameter, fine.cells_per_diameter
+                    )),
+            );
+        }
+        Ok(rows)
+    }
+}
