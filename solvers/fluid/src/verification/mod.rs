@@ -14,10 +14,11 @@
 //! laminar flow past a circular cylinder (Schäfer & Turek 1996; "Z", Zylinder, is the circular
 //! cylinder, "Q", Quader, the square one). 3D-1Z: steady flow at Re = 20 past the cylinder
 //! spanning a square channel, c_D, c_L and the pressure difference across it against the refined
-//! FeatFlow values (c_D 6.18533), at D/dx = 5 and 10 (f32 storage; f64 once for comparison).
-//! 2D-2: vortex shedding at Re = 100 in a slab one node thick, the Strouhal number and the
-//! drag and lift maxima of a period against the 1996 intervals, at D/dx = 10 (test), 20 and 30
-//! (full, diffusive scaling).
+//! values (John 2002, FeatFlow: c_D 6.18533), at D/dx = 5 (test) and 5, 10 (full), f32 storage
+//! with one f64 run beside it. 2D-2: vortex shedding at Re = 100 in a slab one node thick, the
+//! Strouhal number and the drag and lift maxima of a period against the 1996 intervals, at
+//! D/dx = 10 (test) and 20, 30 (full). Refinement at fixed τ (diffusive scaling), with the
+//! observed order and Richardson's extrapolation.
 
 pub mod schafer_turek;
 

@@ -1,28 +1,58 @@
 //! The DFG benchmarks of laminar flow past a circular cylinder in a channel (Schäfer & Turek
 //! 1996, Notes Numer. Fluid Mech. 52:547): ρ = 1 kg/m³, ν = 1e-3 m²/s, a cylinder of diameter
 //! D = 0.1 m in a channel of height H = 0.41 m with no-slip walls, a parabolic inflow and an
-//! outflow at the reference pressure. "Z" (Zylinder) is the circular cylinder of these cases;
-//! "Q" (Quader) the square one, not run here.
+//! outflow at the reference pressure. "Z" (Zylinder) names the circular cylinder of these cases,
+//! "Q" (Quader) the square one, which is not run here.
+//!
+//! - 3D-1Z: steady flow at Re = 20 past the cylinder spanning the square channel, c_D, c_L and
+//!   Δp against the refined values of John (2002) and FeatFlow (Bayraktar, Mierka & Turek 2012).
+//! - 2D-2: periodic vortex shedding at Re = 100, the Strouhal number and the largest c_D and c_L
+//!   of a period against the 1996 intervals.
 //!
 //! The lattice: dx = D/N, dt = u_lat dx/U_m with the inflow's peak U_m at the lattice velocity
-//! u_lat, ν_lat = ν dt/dx² = u_lat N ν/(U_m D) and τ = 3ν_lat + ½ (the units layer derives them
-//! and checks the Mach number and the density variation). Node i along the flow lies at
-//! x = i dx: the velocity inlet is the plane x = 0 (the profile at the nodes), the outlet the
-//! plane x = L. Across, the fluid nodes lie at (k + δ) dx from the wall with δ ∈ (0, ½] chosen
-//! so both walls are δ beyond the outer nodes: for N a multiple of 10, H/dx = 4.1 N is whole,
-//! δ = ½ and the walls are the box's faces (half-way bounce-back); otherwise a layer of solid
-//! nodes lies beyond each wall and the level set places it (interpolated bounce-back, as the
-//! cylinder). Regularized BGK without the LES closure (laminar flow).
+//! u_lat, ν_lat = ν dt/dx² and τ = 3ν_lat + ½ (the units layer derives them and checks the Mach
+//! number and the density variation). Along the flow node i lies at x = i dx: the velocity inlet
+//! is the plane x = 0 (the profile at the nodes), the pressure outlet the plane x = L. Across,
+//! the fluid nodes lie at (k + δ) dx from the wall, δ ∈ (0, ½] chosen so that both walls are δ
+//! beyond the outer nodes: for N a multiple of 10, H/dx = 4.1 N is whole, δ = ½ and the walls
+//! are the box's faces (half-way bounce-back); otherwise a layer of solid nodes lies beyond each
+//! wall and the level set places it (interpolated bounce-back, as on the cylinder). Regularized
+//! BGK without the LES closure (laminar flow). Refinement is diffusive, u_lat ∝ 1/N at fixed τ,
+//! so that the compressibility error O(Ma²) falls with the spatial one (at a fixed u_lat = 0.1
+//! it does not: 2D-2's c_D,max is +3.9 % at D/dx = 20 and +3.4 % at 40).
 //!
-//! The outlet's density follows the outgoing plane sound wave (`absorb_sound`): the
-//! lattice fluid is slightly compressible, and with both ends reflecting, the start-up's
-//! pressure waves ring along the channel for ~20,000 steps at N = 10 (measured: c_D still
-//! swings by ±0.3 % after 5,000 steps; with the absorbing outlet ±0.03 % after 3,000). The
-//! density it sets vanishes with the difference of the mass fluxes through the two ends, so the
-//! steady flow is the one with the outlet at the reference pressure.
+//! The outlet's density follows the outgoing plane sound wave (`absorb_sound`). The lattice
+//! fluid is slightly compressible, and with both ends reflecting, the start-up's pressure waves
+//! ring along the channel: in 3D-1Z at D/dx = 10 and u_lat = 0.1, c_D still swings by ±0.3 %
+//! after 5,000 steps (±0.03 % after 3,000 with the absorbing outlet); in 2D-2 at D/dx = 20 the
+//! shedding's sound makes the period's c_D,max wander over 3.360–3.367 (settled at 3.3558 with
+//! it; the mean c_D, 3.313, is the same). In a steady state the density it sets is the small
+//! difference of the mass fluxes measured at the two ends over c_s A (|δρ_out| ≤ 3.2e-4
+//! measured): a uniform pressure offset, which exerts no force and cancels in Δp.
 //!
 //! Forces by momentum exchange on the cylinder's wall links; c = 2F/(ρŪ²D) in 2-D (per unit
-//! length: the slab is one node thick) and 2F/(ρŪ²DH) in 3-D.
+//! length: the slab is one node thick) and 2F/(ρŪ²DH) in 3-D. f32 storage: the same run in f64
+//! gives c_D within 1e-7 (3D-1Z at D/dx = 5 and 10) and St, c_D,max, c_L,max within 5e-7 (2D-2
+//! at D/dx = 10).
+//!
+//! Measured on 2 cores shared with other jobs, f32 storage (the rows marked * are not part of
+//! the cases: fixed-u_lat comparisons):
+//!
+//! | case | D/dx | u_lat | τ | steps | time | result |
+//! |---|---|---|---|---|---|---|
+//! | 3D-1Z | 5 | 0.1 | 0.533 | 3,200 | 9 s | c_D 7.0786 (+14.4 %), c_L −0.114, Δp 0.2139 Pa (+25 %) |
+//! | 3D-1Z | 10 | 0.05 | 0.533 | 11,500 | 196 s | c_D 6.4197 (+3.8 %), c_L 0.0121, Δp 0.1689 Pa (−1.2 %) |
+//! | 3D-1Z* | 10 | 0.1 | 0.567 | 6,650 | 126 s | c_D 6.5113 (+5.3 %), c_L 0.0107, Δp 0.1719 Pa (+0.5 %) |
+//! | 2D-2 | 10 | 0.1 | 0.52 | 12,500 | 5 s | St 0.2961, c_D,max 3.578 (+10.8 %), c_L,max 0.946 |
+//! | 2D-2 | 20 | 0.1 | 0.54 | 28,000 | 31 s | St 0.3025, c_D,max 3.356 (+3.9 %), c_L,max 1.003 |
+//! | 2D-2 | 30 | 0.0667 | 0.54 | 60,750 | 139 s | St 0.3021, c_D,max 3.285 (+1.7 %), c_L,max 0.998 |
+//! | 2D-2* | 40 | 0.1 | 0.58 | 50,000 | 375 s | St 0.3032, c_D,max 3.34 (+3.4 %), c_L,max 1.05 |
+//!
+//! Under diffusive scaling c_D converges at order 1.9 (3D-1Z, D/dx 5 → 10) and c_D,max at 2.0
+//! (2D-2, 20 → 30); Richardson's extrapolation gives c_D 6.200 (+0.24 %) and c_D,max 3.228
+//! (inside 3.22–3.24). 2D-2 meets its tolerances at D/dx = 30; 3D-1Z's c_D at D/dx = 10 is
+//! 3.8 % high, and the issue's 2 % needs about D/dx = 20 (8× the nodes), beyond `mefi
+//! validate`'s budget.
 
 use std::time::Instant;
 
@@ -199,8 +229,10 @@ fn mass_flux<P: Population>(lattice: &Lattice<P>, nodes: &[[usize; 3]]) -> f64 {
 /// δρ_out = (M_out − M_in)/(c_s A), with M the mass flux Σ ρu_x through the inlet and through
 /// the plane next to the outlet and A the nodes of a plane. A plane wave running out carries
 /// u′ = c_s δρ′ (lattice units, ρ ≈ 1), so this is the characteristic condition for the plane
-/// mode (Thompson 1987, J. Comput. Phys. 68:1); it is zero once the same mass flows through both
-/// ends, as in a steady state. Returns the density set.
+/// mode (Thompson 1987, J. Comput. Phys. 68:1). It vanishes when the same mass flows through
+/// both ends; in a steady state the two measured fluxes still differ slightly (the node sums are
+/// not the lattice's exact fluxes, and the interpolated bounce-back does not conserve mass), which
+/// leaves a uniform pressure offset. Returns the density set.
 fn absorb_sound<P: Population>(lattice: &mut Lattice<P>, ends: &Ends) -> f64 {
     let drho = (mass_flux(lattice, &ends.before_outlet) - mass_flux(lattice, &ends.inlet_nodes))
         / (CS2.sqrt() * ends.inlet_nodes.len() as f64);
@@ -228,7 +260,7 @@ pub struct Steady3d {
     pub drag_history: Vec<f64>,
     /// (max − min)/c_D over the last acoustic round trip of the channel.
     pub drag_spread: f64,
-    /// The outlet's δρ at the end (zero in a steady state).
+    /// The outlet's δρ at the end: a uniform pressure offset.
     pub outlet_drho: f64,
     /// Wall-clock time of the run (s).
     pub seconds: f64,
@@ -562,11 +594,6 @@ pub fn shedding_cylinder_2d<P: Population>(
 /// DFG 3D-1Z: steady flow at Re = 20 past the circular cylinder spanning the square channel.
 pub struct SchaferTurek3d1z;
 
-/// The inflow's lattice peak in 3-D: Ma = √3 u = 0.17, the usual limit, fixed under refinement.
-/// Lowering it to 0.05 at D/dx = 10 moved c_D from +5.3 % to +3.8 % at twice the steps: the
-/// spatial error dominates.
-const U_LATTICE_3D: f64 = 0.1;
-
 /// c_D's spread over one acoustic round trip of the channel that counts as steady.
 const STEADY: f64 = 1e-5;
 
@@ -577,13 +604,21 @@ const LIFT_3D: f64 = 0.009401;
 const PRESSURE_DIFFERENCE_3D_PA: f64 = 0.171007;
 
 impl SchaferTurek3d1z {
-    /// D/dx of each size, coarse to fine.
-    pub fn resolutions(size: Size) -> Vec<usize> {
+    /// (D/dx, u_max,lat) of each size, coarse to fine: u_lat ∝ 1/N keeps τ = 0.533 (diffusive
+    /// scaling), so that the compressibility error O(Ma²) falls with the spatial one; at a fixed
+    /// u_lat = 0.1 (Ma 0.17) D/dx = 10 gives c_D +5.3 % (measured), +3.8 % at 0.05.
+    pub fn runs(size: Size) -> Vec<(usize, f64)> {
         match size {
-            Size::Test => vec![5],
-            Size::Full => vec![5, 10],
+            Size::Test => vec![(5, 0.1)],
+            Size::Full => vec![(5, 0.1), (10, 0.05)],
         }
     }
+}
+
+/// The step cap of a 3D-1Z run, in proportion to N/u_lat: about 2.5× the steps measured, 3,200
+/// at (D/dx, u_lat) = (5, 0.1) and 11,500 at (10, 0.05).
+fn max_steps_3d(cells_per_diameter: usize, u_max_lattice: f64) -> usize {
+    (150.0 * cells_per_diameter as f64 / u_max_lattice) as usize
 }
 
 const NAME_3D: &str = "schafer-turek-3d-1z";
@@ -598,16 +633,15 @@ impl Case for SchaferTurek3d1z {
     }
 
     fn run(&self, size: Size) -> Result<Vec<Row>, CaseError> {
-        let resolutions = Self::resolutions(size);
-        let results = resolutions
+        let results = Self::runs(size)
             .iter()
-            .map(|&n| steady_cylinder_3d::<f32>(n, U_LATTICE_3D, STEADY, 1500 * n))
+            .map(|&(n, u)| steady_cylinder_3d::<f32>(n, u, STEADY, max_steps_3d(n, u)))
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| CaseError::new(NAME_3D, e))?;
         let source = "John 2002; Bayraktar, Mierka & Turek 2012 (FeatFlow): c_D 6.18533, c_L 0.009401, Δp 0.171007 Pa";
-        // At D/dx = 5 (2.5 cells on the radius) the case is a check that the set-up runs to a
-        // steady state near the benchmark (measured c_D +14.4 %, Δp +25 %); the issue asks for
-        // c_D within 2 %, and the 1996 interval for Δp, 0.165–0.175 Pa, spans ±3 %.
+        // Full: the issue's 2 % for c_D; the 1996 interval for Δp, 0.165–0.175 Pa, spans ±3 %.
+        // Test, D/dx = 5 (2.5 cells on the radius): a check that the set-up runs to a steady
+        // state near the benchmark, at the measured c_D +14.4 % and Δp +25 % with margin.
         let (drag_tol, dp_tol) = match size {
             Size::Test => (0.2, 0.3),
             Size::Full => (0.02, 0.03),
@@ -616,6 +650,10 @@ impl Case for SchaferTurek3d1z {
         for (k, r) in results.iter().enumerate() {
             let finest = k + 1 == results.len();
             let judged = |c| if finest { c } else { Criterion::Reported };
+            let within = |tol: f64| match finest {
+                true => format!("within {} %; ", 100.0 * tol),
+                false => String::new(),
+            };
             let note = format!(
                 "D/dx = {}, {} fluid nodes, u_max,lat = {}, τ = {:.4}, f32 storage; steady after {} steps (c_D's spread over an acoustic round trip {:.1e}; outlet δρ {:.1e}); {:.0} s",
                 r.cells_per_diameter,
@@ -628,51 +666,96 @@ impl Case for SchaferTurek3d1z {
                 r.seconds
             );
             let n = r.cells_per_diameter;
+            let drag_note = match (finest, size) {
+                (false, _) => note.clone(),
+                (true, Size::Test) => format!("within 20 % at this coarse size; {note}"),
+                (true, Size::Full) => format!(
+                    "within the issue's 2 %: not reached at D/dx = 10 (second order from D/dx = 5 puts it near +1 % at D/dx = 20, with 8× the nodes and 2–4× the steps: 50–100 min on 2 cores, beyond this case's budget); {note}"
+                ),
+            };
             rows.push(
-                Row::new(NAME_3D, format!("c_D@D/dx={n}"), "1", DRAG_3D, r.drag, drag_tol, judged(Criterion::Relative), source, size)
-                    .note(if finest {
-                        format!("within {} % (Test: a coarse smoke check; Full: the issue's 2 %, which needs about D/dx = 20, some 30 min on 2 cores, out of this case's budget); {note}", 100.0 * drag_tol)
-                    } else {
-                        note.clone()
-                    }),
+                Row::new(
+                    NAME_3D,
+                    format!("c_D@D/dx={n}"),
+                    "1",
+                    DRAG_3D,
+                    r.drag,
+                    drag_tol,
+                    judged(Criterion::Relative),
+                    source,
+                    size,
+                )
+                .note(drag_note),
             );
             rows.push(
                 Row::new(NAME_3D, format!("c_L@D/dx={n}"), "1", LIFT_3D, r.lift, 0.0, Criterion::Reported, source, size)
-                    .note(format!("c_L is 0.15 % of c_D, set by the cylinder's 5 mm offset below the centreline: reported, too small for these grids to resolve; {note}")),
+                    .note(format!("c_L is 0.15 % of c_D, from the cylinder's 5 mm offset below the channel's centre: reported, too small for these grids to resolve; {note}")),
             );
             rows.push(
                 Row::new(NAME_3D, format!("delta_p@D/dx={n}"), "Pa", PRESSURE_DIFFERENCE_3D_PA, r.pressure_difference_pa, dp_tol, judged(Criterion::Relative), source, size)
-                    .note(format!("p(0.45, 0.2, 0.205) − p(0.55, 0.2, 0.205): each the parabola through the fluid 1, 2, 3 cells from the surface along x, extrapolated to it; {note}")),
+                    .note(format!("p(0.45, 0.2, 0.205) − p(0.55, 0.2, 0.205), each extrapolated to the surface along x by the parabola through the fluid 1, 2 and 3 cells away; {}{note}", within(dp_tol))),
             );
         }
         if let [.., coarse, fine] = &results[..] {
-            let error = |r: &Steady3d| (r.drag / DRAG_3D - 1.0).abs();
-            let order = (error(coarse) / error(fine)).ln()
-                / (fine.cells_per_diameter as f64 / coarse.cells_per_diameter as f64).ln();
-            rows.push(
-                Row::new(NAME_3D, "c_D_error_refinement", "1", 0.0, error(fine), error(coarse), Criterion::AtMost, "convergence under refinement", size)
-                    .note(format!(
-                        "|c_D/c_D,ref − 1| at D/dx = {} at most the one at D/dx = {} (observed order {order:.2}; u_lat fixed: an O(Ma²) part does not fall)",
-                        fine.cells_per_diameter, coarse.cells_per_diameter
-                    )),
+            let study = Refinement::new(
+                [coarse.cells_per_diameter, fine.cells_per_diameter],
+                [coarse.drag, fine.drag],
+                DRAG_3D,
             );
+            rows.extend(study.rows(NAME_3D, "c_D", source, size));
         }
         let coarse = &results[0];
-        let double = steady_cylinder_3d::<f64>(
-            coarse.cells_per_diameter,
-            U_LATTICE_3D,
-            STEADY,
-            1500 * coarse.cells_per_diameter,
-        )
-        .map_err(|e| CaseError::new(NAME_3D, e))?;
+        let (n, u) = (coarse.cells_per_diameter, coarse.u_max_lattice);
+        let double = steady_cylinder_3d::<f64>(n, u, STEADY, max_steps_3d(n, u))
+            .map_err(|e| CaseError::new(NAME_3D, e))?;
         rows.push(
-            Row::new(NAME_3D, format!("c_D_f64@D/dx={}", coarse.cells_per_diameter), "1", coarse.drag, double.drag, STEADY, Criterion::Relative, "the same run with f32 storage", size)
+            Row::new(NAME_3D, format!("c_D_f64@D/dx={n}"), "1", coarse.drag, double.drag, STEADY, Criterion::Relative, "the same run with f32 storage", size)
                 .note(format!(
-                    "f64 storage (f32 in the other rows: the shifted populations f_i − w_i, f64 arithmetic): within the steady criterion's {STEADY:.0e} of the f32 run (measured 6e-8 at D/dx = 5, 3e-8 at 10); {} steps, {:.0} s",
+                    "f64 storage (f32 in the other rows: the shifted populations f_i − w_i, f64 arithmetic): within the steady criterion's {STEADY:.0e} of the f32 run (measured 6e-8 at D/dx = 5, 3e-8 at 10 with u_lat = 0.1); {} steps, {:.0} s",
                     double.steps, double.seconds
                 )),
         );
         Ok(rows)
+    }
+}
+
+/// A two-grid study of one quantity under diffusive scaling (τ fixed, u_lat ∝ 1/N: both the
+/// O(dx²) and the O(Ma²) error fall as N⁻²).
+struct Refinement {
+    cells_per_diameter: [usize; 2],
+    values: [f64; 2],
+    reference: f64,
+}
+
+impl Refinement {
+    fn new(cells_per_diameter: [usize; 2], values: [f64; 2], reference: f64) -> Refinement {
+        Refinement {
+            cells_per_diameter,
+            values,
+            reference,
+        }
+    }
+
+    /// The finer error at most the coarser, with the observed order; and Richardson's
+    /// extrapolation at second order, reported.
+    fn rows(&self, name: &str, quantity: &str, source: &str, size: Size) -> Vec<Row> {
+        let [nc, nf] = self.cells_per_diameter;
+        let [vc, vf] = self.values;
+        let error = |v: f64| (v / self.reference - 1.0).abs();
+        let ratio = nf as f64 / nc as f64;
+        let order = (error(vc) / error(vf)).ln() / ratio.ln();
+        let r2 = ratio * ratio;
+        let extrapolated = (r2 * vf - vc) / (r2 - 1.0);
+        vec![
+            Row::new(name, format!("{quantity}_error_refinement"), "1", 0.0, error(vf), error(vc), Criterion::AtMost, "convergence under refinement", size)
+                .note(format!(
+                    "|{quantity}/reference − 1| at D/dx = {nf} at most the one at D/dx = {nc}; observed order {order:.2} (diffusive scaling, τ fixed)"
+                )),
+            Row::new(name, format!("{quantity}_extrapolated"), "1", self.reference, extrapolated, 0.0, Criterion::Reported, source, size)
+                .note(format!(
+                    "Richardson's extrapolation from D/dx = {nc} and {nf} at second order, (r² {quantity}_fine − {quantity}_coarse)/(r² − 1) with r = {ratio}"
+                )),
+        ]
     }
 }
 
@@ -736,6 +819,10 @@ impl Case for SchaferTurek2d2 {
         for (k, r) in results.iter().enumerate() {
             let finest = k + 1 == results.len();
             let judged = |c| if finest { c } else { Criterion::Reported };
+            let within = |tol: f64| match finest {
+                true => format!("within {} %; ", 100.0 * tol),
+                false => String::new(),
+            };
             let note = format!(
                 "D/dx = {}, {} fluid nodes, u_max,lat = {:.4}, τ = {:.3}, f32 storage; {} periods of {:.1} steps measured after {} steps (their mean period, c_D,max and c_L,max within {:.1e}, {:.1e} and {:.1e} of the {} before); c_L,min {:.4}; {:.0} s",
                 r.cells_per_diameter,
@@ -755,11 +842,11 @@ impl Case for SchaferTurek2d2 {
             let n = r.cells_per_diameter;
             rows.push(
                 Row::new(NAME_2D, format!("strouhal@D/dx={n}"), "1", STROUHAL_2D, r.strouhal, 0.005 / STROUHAL_2D, judged(Criterion::Relative), source, size)
-                    .note(format!("St = D f/Ū from the lift's period (up-crossings of zero, interpolated); within the interval 0.295–0.305; {note}")),
+                    .note(format!("St = D f/Ū from the lift's period (up-crossings of zero, interpolated); {}{note}", if finest { "within the interval 0.295–0.305; " } else { "" })),
             );
             rows.push(
                 Row::new(NAME_2D, format!("c_D_max@D/dx={n}"), "1", DRAG_MAX_2D, r.drag_max, drag_tol, judged(Criterion::Relative), source, size)
-                    .note(format!("the largest c_D = 2F_D/(ρŪ²D) in a period (parabola through the largest sample and its neighbours), mean over the periods; within {} %; {note}", 100.0 * drag_tol)),
+                    .note(format!("the largest c_D = 2F_D/(ρŪ²D) in a period (parabola through the largest sample and its neighbours), mean over the periods; {}{note}", within(drag_tol))),
             );
             rows.push(
                 Row::new(
@@ -774,39 +861,18 @@ impl Case for SchaferTurek2d2 {
                     size,
                 )
                 .note(format!(
-                    "the largest c_L = 2F_L/(ρŪ²D) in a period, likewise; within {} %; {note}",
-                    100.0 * lift_tol
+                    "the largest c_L = 2F_L/(ρŪ²D) in a period, likewise; {}{note}",
+                    within(lift_tol)
                 )),
             );
         }
         if let [.., coarse, fine] = &results[..] {
-            let error = |r: &Shedding2d| (r.drag_max / DRAG_MAX_2D - 1.0).abs();
-            rows.push(
-                Row::new(
-                    NAME_2D,
-                    "c_D_max_error_refinement",
-                    "1",
-                    0.0,
-                    error(fine),
-                    error(coarse),
-                    Criterion::AtMost,
-                    "convergence under refinement",
-                    size,
-                )
-                .note(format!(
-                    "|c_D,max/3.23 − 1| at D/dx = {} at most the one at D/dx = {}",
-                    fine.cells_per_diameter, coarse.cells_per_diameter
-                )),
+            let study = Refinement::new(
+                [coarse.cells_per_diameter, fine.cells_per_diameter],
+                [coarse.drag_max, fine.drag_max],
+                DRAG_MAX_2D,
             );
-            let r = (fine.cells_per_diameter as f64 / coarse.cells_per_diameter as f64).powi(2);
-            let extrapolated = (r * fine.drag_max - coarse.drag_max) / (r - 1.0);
-            rows.push(
-                Row::new(NAME_2D, "c_D_max_extrapolated", "1", DRAG_MAX_2D, extrapolated, 0.0, Criterion::Reported, source, size)
-                    .note(format!(
-                        "Richardson's extrapolation of c_D,max from D/dx = {} and {} at second order (diffusive scaling: the O(dx²) and O(Ma²) errors both fall as N⁻²)",
-                        coarse.cells_per_diameter, fine.cells_per_diameter
-                    )),
-            );
+            rows.extend(study.rows(NAME_2D, "c_D_max", source, size));
         }
         Ok(rows)
     }
