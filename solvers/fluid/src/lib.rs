@@ -15,12 +15,17 @@
 //!
 //! Verified: Poiseuille flow in a pipe whose curved wall cuts the lattice (second order),
 //! Womersley flow in it at α = 10 and 16 (amplitude and phase), the
-//! shear-wave decay at the lattice viscosity, uniform-flow invariance, thread-count independence.
+//! shear-wave decay at the lattice viscosity, uniform-flow invariance, thread-count independence;
+//! the DFG cylinder benchmarks (Schäfer & Turek 1996; [`verification::schafer_turek`]): 2D-2,
+//! vortex shedding at Re = 100 (St, c_D,max and c_L,max within 0.7 %, 1.7 % and 0.3 % of the
+//! 1996 intervals' midpoints at D/dx = 30), and 3D-1Z, steady flow at Re = 20 past the circular
+//! cylinder (c_D converging at second order, +3.8 % at D/dx = 10; Δp −1.2 %).
 //!
 //! Not yet (issue 9): f32 arithmetic for f32 storage (speed), the Windkessel on the pressure
 //! outlet, voxelization of closed surface
-//! meshes, the immersed boundary with multi-direct forcing, wall shear stress and VTU output, and
-//! the Schäfer–Turek, moving-IB and Windkessel-outlet verification cases.
+//! meshes, the immersed boundary with multi-direct forcing, wall shear stress and VTU output, the
+//! moving-IB and Windkessel-outlet verification cases, and 3D-1Z's c_D within the issue's 2 %
+//! (about D/dx = 20: 8× the nodes of the D/dx = 10 run, beyond `mefi validate`'s budget).
 
 // Direction and tensor indices address several arrays at once (c_i, w_i, f_i; Π_ab): index loops
 // read as the formulas do.
