@@ -34,11 +34,16 @@
 //! body force it balances;
 //! the immersed boundary on IB-driven Couette flow and Stokes' second problem (first order, as
 //! a diffuse interface is) and by the leakage through a translating closed sphere (under 0.1 %
-//! of the swept volume per cycle).
+//! of the swept volume per cycle);
+//! the DFG cylinder benchmarks (Schäfer & Turek 1996; [`verification::schafer_turek`]): 2D-2,
+//! vortex shedding at Re = 100 (St, c_D,max and c_L,max within 0.7 %, 1.7 % and 0.3 % of the
+//! 1996 intervals' midpoints at D/dx = 30), and 3D-1Z, steady flow at Re = 20 past the circular
+//! cylinder (c_D converging at second order, +3.8 % at D/dx = 10; Δp −1.2 %).
 //!
 //! Not yet (issue 9): an immersed-boundary kernel renormalized near walls (markers within 2 dx
-//! of a solid node are refused), a structure coupled two-way through the IB, and the
-//! Schäfer–Turek verification cases.
+//! of a solid node are refused), a structure coupled two-way through the IB, and 3D-1Z's c_D
+//! within the issue's 2 % at a resolution `mefi validate` runs (about D/dx = 20: 8× the nodes of
+//! the D/dx = 10 run).
 
 // Direction and tensor indices address several arrays at once (c_i, w_i, f_i; Π_ab): index loops
 // read as the formulas do.

@@ -14,12 +14,29 @@
 //! plane of markers and Stokes' second problem (an oscillating plane) against their exact
 //! profiles under refinement (first order), and the leakage through a translating closed sphere
 //! of markers against its swept volume (at most 1 % per cycle).
+//!
+//! `schafer-turek-3d-1z` and `schafer-turek-2d-2` ([`schafer_turek`]): the DFG benchmarks of
+//! laminar flow past a circular cylinder (Schäfer & Turek 1996; "Z", Zylinder, is the circular
+//! cylinder, "Q", Quader, the square one). 3D-1Z: steady flow at Re = 20 past the cylinder
+//! spanning a square channel, c_D, c_L and the pressure difference across it against the refined
+//! values (John 2002, FeatFlow: c_D 6.18533), at D/dx = 5 (test) and 5, 10 (full), f32 storage
+//! with one f64 run beside it. 2D-2: vortex shedding at Re = 100 in a slab one node thick, the
+//! Strouhal number and the drag and lift maxima of a period against the 1996 intervals, at
+//! D/dx = 10 (test) and 20, 30 (full). Refinement at fixed τ (diffusive scaling), with the
+//! observed order and Richardson's extrapolation.
 
 mod ib_moving_wall;
 
 mod windkessel_outlet;
 
 pub use windkessel_outlet::WindkesselOutletCase;
+
+pub mod schafer_turek;
+
+pub use schafer_turek::{
+    SchaferTurek2d2, SchaferTurek3d1z, Shedding2d, Steady3d, shedding_cylinder_2d,
+    steady_cylinder_3d,
+};
 
 use mefi_validation::{Case, CaseError, Criterion, Row, Size};
 
@@ -38,6 +55,8 @@ pub fn cases() -> Vec<Box<dyn Case>> {
         Box::new(WomersleyPipe),
         Box::new(WindkesselOutletCase),
         Box::new(IbMovingWall),
+        Box::new(SchaferTurek3d1z),
+        Box::new(SchaferTurek2d2),
     ]
 }
 
