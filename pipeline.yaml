@@ -185,9 +185,17 @@ profiles:
     description: the whole chain on the coarsest meshes, for tests and CI (under 2 minutes)
     levels: [1]
     stages:
-      electrophysiology: {inputs: {fibers: {stage: fibers, level: 1}}}
+      # On a cluster (`--executor slurm`) the tiny meshes need little: the big stages still get a
+      # job each, with two cores and 2 GiB.
+      electrophysiology:
+        inputs: {fibers: {stage: fibers, level: 1}}
+        resources: {cpus: 2, memory_mb: 2048, time_limit_min: 20}
       # The first 40 ms of the beat (end diastole and the start of the isovolumic contraction).
-      electromechanics: {params: {duration_ms: 40.0, dt_ms: 5.0, output_interval_ms: 20.0}}
+      electromechanics:
+        params: {duration_ms: 40.0, dt_ms: 5.0, output_interval_ms: 20.0}
+        resources: {cpus: 2, memory_mb: 2048, time_limit_min: 20}
       # No search: the chain passes the starting k and C through (a calibration is several
       # minutes of beats; its search is tested on its own, stages/calibration/tests).
-      calibration: {params: {search: false}}
+      calibration:
+        params: {search: false}
+        resources: {cpus: 2, memory_mb: 2048, time_limit_min: 20}

@@ -6,7 +6,7 @@
 //! makes instance NAME fail (`panic`, `error`, `nan`); `MEFI_TESTBED_IMPL_SALT` changes the
 //! implementation digest, as a source edit would.
 
-use mefi_stage::{Context, Params, Stage, StageError, Summary, Validator};
+use mefi_stage::{Context, Params, Resources, Stage, StageError, Summary, Validator};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -208,6 +208,10 @@ impl Stage for Slow {
     }
     fn description(&self) -> &'static str {
         "writes a file slowly"
+    }
+    /// A job of its own on Slurm (the tests kill a head while it runs).
+    fn resources(&self) -> Resources {
+        Resources::own_job(1, 256, 5)
     }
     fn implementation_digest(&self) -> &'static str {
         mefi_stage::implementation_digest!()

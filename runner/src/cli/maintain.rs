@@ -136,6 +136,36 @@ fn size_of(path: &Path) -> u64 {
     }
 }
 
+/// The Slurm executor's folders of jobs that have ended (their `exit` is written) and the
+/// markers and submission records that point into them or into folders already gone; a job
+/// still queued or running keeps its folder (a worker holds the cache lock shared while it runs,
+/// so none runs while `gc` holds it).
+fn finished_slurm_files(root: &Path) -> Vec<PathBuf> {
+    let slurm = root.join("slurm");
+    let mut out = Vec::new();
+    let ended = |batch: &Path| !batch.exists() || batch.join("exit").exists();
+    if let Ok(rd) = fs::read_dir(slurm.join("batches")) {
+        out.extend(rd.flatten().map(|e| e.path()).filter(|b| ended(b)));
+    }
+    #[derive(serde::Deserialize)]
+    struct Submitted {
+        batch: PathBuf,
+    }
+    if let Ok(rd) = fs::read_dir(slurm.join("submitted")) {
+        for e in rd.flatten() {
+            match cache::read_json::<Submitted>(&e.path()) {
+                Some(s) if !ended(&s.batch) => {}
+                _ => out.push(e.path()),
+            }
+        }
+    }
+    if let Ok(rd) = fs::read_dir(slurm.join("markers")) {
+        // A marker no head has collected: its job has ended by definition.
+        out.extend(rd.flatten().map(|e| e.path()));
+    }
+    out
+}
+
 pub(super) fn gc(env: &Env, dry_run: bool) -> Result<u8, Failure> {
     let cache = env.open_cache()?;
     let _lock = lock_exclusive(&cache)?;
@@ -193,6 +223,7 @@ pub(super) fn gc(env: &Env, dry_run: bool) -> Result<u8, Failure> {
                 .map(|e| e.path()),
         );
     }
+    doomed.extend(finished_slurm_files(cache.root()));
     doomed.sort();
     let bytes: u64 = doomed.iter().map(|p| size_of(p)).sum();
     for path in &doomed {

@@ -91,6 +91,38 @@ pub(crate) struct PipelineArgs {
     set: Vec<String>,
 }
 
+/// Where `mefi run` runs instances.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum ExecutorKind {
+    /// Threads of this process.
+    Local,
+    /// Slurm batch jobs running `mefi` on the same cache (small instances packed into one job).
+    Slurm,
+}
+
+/// `mefi run`'s choice of executor and its Slurm settings.
+#[derive(Debug, Args, Clone)]
+pub(crate) struct ExecutorArgs {
+    /// Where instances run.
+    #[arg(long, value_enum, default_value = "local")]
+    executor: ExecutorKind,
+    /// Slurm: the partition of stages whose `resources:` name none [default: the cluster's].
+    #[arg(long, value_name = "P")]
+    partition: Option<String>,
+    /// Slurm: the account jobs are charged to.
+    #[arg(long, value_name = "A")]
+    account: Option<String>,
+    /// Slurm: seconds between two `squeue` calls (one call covers all jobs).
+    #[arg(long, value_name = "S", default_value_t = 2.0)]
+    poll_s: f64,
+    /// Slurm: at most N small instances in one job.
+    #[arg(long, value_name = "N", default_value_t = 32)]
+    pack: usize,
+    /// Slurm: one more `sbatch` argument, passed as given (repeatable): `--sbatch-arg=--qos=debug`.
+    #[arg(long = "sbatch-arg", value_name = "ARG", allow_hyphen_values = true)]
+    sbatch_args: Vec<String>,
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub(crate) enum Format {
     Text,
@@ -130,6 +162,8 @@ enum Command {
         /// Rebuild these even if fresh (dependents rerun only if the output changes).
         #[arg(long, value_name = "SELECTOR")]
         force: Vec<String>,
+        #[command(flatten)]
+        executor: ExecutorArgs,
     },
     /// Say, per instance, whether it is fresh or will run, and why.
     Plan {
@@ -193,6 +227,13 @@ enum Command {
         /// Only list what would be removed.
         #[arg(long)]
         dry_run: bool,
+    },
+    /// Inside a Slurm job: build the instances of one batch folder (written by `mefi run
+    /// --executor slurm`) into the cache.
+    #[command(hide = true)]
+    SlurmWorker {
+        /// The batch folder, `CACHE/slurm/batches/NAME`.
+        batch: PathBuf,
     },
 }
 
@@ -314,7 +355,10 @@ pub fn main_with(
             jobs,
             threads,
             force,
-        } => run::run(&env, &selectors, &pipeline, jobs, threads, &force),
+            executor,
+        } => run::run(
+            &env, &selectors, &pipeline, jobs, threads, &force, &executor,
+        ),
         Command::Plan {
             selectors,
             pipeline,
@@ -353,6 +397,8 @@ pub fn main_with(
         }
         Command::Verify => maintain::verify(&env),
         Command::Gc { dry_run } => maintain::gc(&env, dry_run),
+        Command::SlurmWorker { batch } => crate::exec::slurm_worker(&env.registry, &batch)
+            .map_err(|e| Failure::env(format!("slurm-worker {}: {e}", batch.display()))),
     };
     match result {
         Ok(code) => ExitCode::from(code),

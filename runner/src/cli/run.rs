@@ -1,8 +1,8 @@
 //! `mefi run` and `mefi plan`.
 
 use super::select::{select, with_upstream};
-use super::{Env, Failure, Format, PipelineArgs, exit};
-use crate::exec::{self, LocalExecutor, RunOptions};
+use super::{Env, ExecutorArgs, ExecutorKind, Failure, Format, PipelineArgs, exit};
+use crate::exec::{self, Executor, LocalExecutor, RunOptions, SlurmExecutor, SlurmOptions};
 use crate::plan::{Resolver, Status};
 use crate::progress::{self, Verbosity};
 use crate::report::{LastRun, ReportInput};
@@ -125,7 +125,30 @@ pub(super) fn run(
     jobs: Option<usize>,
     threads: Option<usize>,
     force: &[String],
+    executor_args: &ExecutorArgs,
 ) -> Result<u8, Failure> {
+    let slurm = executor_args.executor == ExecutorKind::Slurm;
+    if !slurm {
+        let given = [
+            ("--partition", executor_args.partition.is_some()),
+            ("--account", executor_args.account.is_some()),
+            ("--sbatch-arg", !executor_args.sbatch_args.is_empty()),
+        ];
+        if let Some((name, _)) = given.iter().find(|(_, g)| *g) {
+            return Err(Failure::invalid(format!(
+                "{name} applies to `--executor slurm` only; allowed with `--executor local`: --jobs, --threads"
+            )));
+        }
+    }
+    if !(executor_args.poll_s.is_finite() && (0.05..=600.0).contains(&executor_args.poll_s)) {
+        return Err(Failure::invalid(format!(
+            "--poll-s {}: allowed: 0.05 to 600 seconds",
+            executor_args.poll_s
+        )));
+    }
+    if executor_args.pack == 0 {
+        return Err(Failure::invalid("--pack 0: allowed: 1 or more"));
+    }
     let pipeline = env.load(args)?;
     let targets = with_upstream(&pipeline, &select(&pipeline, selectors)?);
     let force = force_flags(&pipeline, force)?;
@@ -135,6 +158,7 @@ pub(super) fn run(
         }
     }
     let threads = threads.unwrap_or_else(cores);
+    let jobs_given = jobs;
     let jobs = jobs.unwrap_or(threads);
     let cache = env.open_cache()?;
     let _shared = match cache.try_lock_cache(false) {
@@ -159,8 +183,32 @@ pub(super) fn run(
     let resolver = Resolver::new(&pipeline, &cache, &env.registry)?;
     let plan = resolver.plan(&force);
     let cancel = cancel_flag();
-    let mut executor =
-        LocalExecutor::new(cache.clone(), env.registry.clone(), jobs, cancel.clone());
+    let mut executor: Box<dyn Executor> = if slurm {
+        let mefi = std::env::current_exe()
+            .map_err(|e| Failure::env(format!("cannot find this mefi binary: {e}")))?;
+        let options = SlurmOptions {
+            partition: executor_args.partition.clone(),
+            account: executor_args.account.clone(),
+            poll: Duration::from_secs_f64(executor_args.poll_s),
+            max_pack: executor_args.pack,
+            // Slurm queues the jobs; `--jobs` bounds how many instances are queued at once.
+            max_instances: jobs_given.unwrap_or(256),
+            sbatch_args: executor_args.sbatch_args.clone(),
+            mefi,
+        };
+        let requests = exec::requests(&pipeline, &env.registry);
+        Box::new(
+            SlurmExecutor::new(cache.clone(), requests, options, cancel.clone())
+                .map_err(Failure::env)?,
+        )
+    } else {
+        Box::new(LocalExecutor::new(
+            cache.clone(),
+            env.registry.clone(),
+            jobs,
+            cancel.clone(),
+        ))
+    };
     let mut progress = progress::for_stderr(env.verbosity);
     if env.verbosity >= Verbosity::Verbose {
         for (id, e) in plan.iter().enumerate() {
@@ -183,7 +231,7 @@ pub(super) fn run(
     let report = exec::run(
         &resolver,
         &plan,
-        &mut executor,
+        executor.as_mut(),
         progress.as_mut(),
         &options,
         &cancel,

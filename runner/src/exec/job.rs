@@ -46,7 +46,7 @@ pub struct Job {
 }
 
 /// How a job ended.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum Outcome {
     /// Built and committed.
     Built {

@@ -189,6 +189,9 @@ pub fn run(
                 executor.submit(job);
             }
         }
+        for line in executor.notes() {
+            progress.note(&line);
+        }
         if running == 0 {
             if cancel_seen.is_some() || ready.is_empty() {
                 break;
@@ -201,7 +204,11 @@ pub fn run(
             progress.note("running instances did not stop in time; leaving them unfinished (nothing partial is kept)");
             break;
         }
-        let Some((id, outcome)) = executor.wait(Duration::from_millis(50)) else {
+        let waited = executor.wait(Duration::from_millis(50));
+        for line in executor.notes() {
+            progress.note(&line);
+        }
+        let Some((id, outcome)) = waited else {
             progress.tick();
             continue;
         };

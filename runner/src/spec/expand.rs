@@ -2,7 +2,7 @@
 
 use super::docpath::{DocPath, Locator, Seg};
 use super::merge::{self, Override};
-use super::raw::{Dim, RawPipeline};
+use super::raw::{Dim, RawPipeline, RawResources};
 use super::{SpecErrors, SpecIssue};
 use crate::registry::Registry;
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -17,6 +17,8 @@ pub struct StageDecl {
     pub over: Vec<Dim>,
     /// Names of the stages it reads from, in slot order.
     pub upstream: Vec<String>,
+    /// `resources:` as declared (the stage kind's hint fills in the rest).
+    pub resources: RawResources,
 }
 
 /// Index of an instance in [`Pipeline::instances`] (topological order).
@@ -288,6 +290,41 @@ pub(super) fn expand(
                 Some(did_you_mean(&stage.kind, registry.kinds())),
             );
         }
+        if let Some(r) = &stage.resources {
+            let rp = sp.key("resources");
+            let positive = [
+                ("cpus", r.cpus.map(u64::from), "1 ≤ cpus ≤ 4096"),
+                ("memory_mb", r.memory_mb, "1 ≤ memory_mb (MiB)"),
+                (
+                    "time_limit_min",
+                    r.time_limit_min.map(u64::from),
+                    "1 ≤ time_limit_min (minutes)",
+                ),
+            ];
+            for (key, value, allowed) in positive {
+                if let Some(v) = value
+                    && (v == 0 || (key == "cpus" && v > 4096))
+                {
+                    issues.push(
+                        rp.key(key),
+                        format!("{key} {v} is out of range"),
+                        Some(allowed.into()),
+                    );
+                }
+            }
+            if let Some(p) = &r.partition
+                && (p.is_empty()
+                    || !p
+                        .chars()
+                        .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)))
+            {
+                issues.push(
+                    rp.key("partition"),
+                    format!("invalid partition name `{p}`"),
+                    Some("letters, digits, `-`, `_` and `.`".into()),
+                );
+            }
+        }
         let mut dims = HashSet::new();
         for (i, d) in stage.over.iter().enumerate() {
             let path = DocPath(
@@ -451,6 +488,7 @@ pub(super) fn expand(
             description: s.description.clone(),
             over: s.over.clone(),
             upstream: s.inputs.values().map(|i| i.stage.clone()).collect(),
+            resources: s.resources.clone().unwrap_or_default(),
         })
         .collect();
     let mut instances: Vec<Instance> = Vec::new();

@@ -73,6 +73,31 @@ pub struct RawStage {
     /// Input slots: slot name → upstream stage (and how its instances are picked).
     #[serde(default)]
     pub inputs: IndexMap<String, RawInput>,
+    /// What each instance asks a cluster for (the Slurm executor); overrides the stage kind's
+    /// own hint key by key. Never part of the cache key.
+    #[serde(default)]
+    pub resources: Option<RawResources>,
+}
+
+/// `resources:` of a stage: any of the keys, the rest from the stage kind.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawResources {
+    /// Cores (`--cpus-per-task`); the instance's thread count inside the job.
+    #[serde(default)]
+    pub cpus: Option<u32>,
+    /// Memory in MiB (`--mem`).
+    #[serde(default)]
+    pub memory_mb: Option<u64>,
+    /// Wall-time limit in minutes (`--time`).
+    #[serde(default)]
+    pub time_limit_min: Option<u32>,
+    /// Share one job with other small instances (`true`) or get a job of its own.
+    #[serde(default)]
+    pub pack: Option<bool>,
+    /// The Slurm partition for this stage's jobs (else `--partition`, else the cluster's default).
+    #[serde(default)]
+    pub partition: Option<String>,
 }
 
 /// An input slot: `mesh: geometry` (the instance with the same case and level), or the long form.

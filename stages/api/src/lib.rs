@@ -69,6 +69,43 @@ impl StageError {
     }
 }
 
+/// What one instance of a stage kind typically needs, for executors that allocate resources
+/// (the Slurm executor asks for them with `sbatch`; the local executor ignores them). A
+/// pipeline's `resources:` under a stage overrides them. They never enter the cache key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Resources {
+    /// Threads (cores) for the instance's rayon pool.
+    pub cpus: u32,
+    /// Memory in MiB.
+    pub memory_mb: u64,
+    /// Wall-time limit in minutes.
+    pub time_limit_min: u32,
+    /// Small enough (seconds) to share one job with other small instances rather than pay the
+    /// scheduler's latency alone.
+    pub pack: bool,
+}
+
+impl Resources {
+    /// A small instance: one core, 2 GiB, 30 min, packed with others.
+    pub const SMALL: Resources = Resources {
+        cpus: 1,
+        memory_mb: 2048,
+        time_limit_min: 30,
+        pack: true,
+    };
+
+    /// An instance that gets a job of its own with `cpus` cores, `memory_mb` MiB and
+    /// `time_limit_min` minutes.
+    pub const fn own_job(cpus: u32, memory_mb: u64, time_limit_min: u32) -> Resources {
+        Resources {
+            cpus,
+            memory_mb,
+            time_limit_min,
+            pack: false,
+        }
+    }
+}
+
 /// A stage kind: a pure function (typed params, input artifacts) → files in an output folder + summary.
 pub trait Stage: Send + Sync + 'static {
     /// The parameter struct, deserialized from `pipeline.yaml` (`deny_unknown_fields`).
@@ -95,6 +132,11 @@ pub trait Stage: Send + Sync + 'static {
         Ok(self.implementation_digest().to_string())
     }
 
+    /// What one instance typically needs (see [`Resources`]); by default [`Resources::SMALL`].
+    fn resources(&self) -> Resources {
+        Resources::SMALL
+    }
+
     /// Runs the stage. Files go into `ctx.out_dir()`; the names `manifest.json`, `summary.json`
     /// and `log.txt` at its top are reserved for the runner.
     fn run(&self, params: &Self::Params, ctx: &mut Context<'_>) -> Result<Summary, StageError>;
@@ -119,6 +161,8 @@ pub trait DynStage: Send + Sync {
     ) -> Result<String, String>;
     /// Deserializes and range-checks parameters; returns them in canonical typed form.
     fn check_params(&self, value: serde_json::Value) -> Result<serde_json::Value, Vec<ParamIssue>>;
+    /// What one instance typically needs.
+    fn resources(&self) -> Resources;
     /// Runs the stage on checked parameters.
     fn run(&self, params: &serde_json::Value, ctx: &mut Context<'_>)
     -> Result<Summary, StageError>;
@@ -154,6 +198,10 @@ impl<S: Stage> DynStage for S {
                 allowed: None,
             }]
         })
+    }
+
+    fn resources(&self) -> Resources {
+        Stage::resources(self)
     }
 
     fn run(

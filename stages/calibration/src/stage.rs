@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use mefi_electromechanics::{ElectromechanicsParams, ElectromechanicsStage};
-use mefi_stage::{Context, Params, Stage, StageError, Summary, Validator};
+use mefi_stage::{Context, Params, Resources, Stage, StageError, Summary, Validator};
 use serde::{Deserialize, Serialize};
 
 use crate::search::{
@@ -251,6 +251,11 @@ impl Stage for CalibrationStage {
 
     fn implementation_digest(&self) -> &'static str {
         mefi_stage::implementation_digest!()
+    }
+
+    /// A search over many electromechanical beats: a job of its own.
+    fn resources(&self) -> Resources {
+        Resources::own_job(8, 16384, 1440)
     }
 
     fn run(&self, p: &CalibrationParams, ctx: &mut Context<'_>) -> Result<Summary, StageError> {

@@ -10,7 +10,7 @@ use mefi_mechanics::{
     NeoHookeanHgo, NewtonOptions, Phase, QuadraticMesh, Solid, SolveError,
 };
 use mefi_mesh::{Field, TetMesh};
-use mefi_stage::{Context, Params, Stage, StageError, Summary, Validator};
+use mefi_stage::{Context, Params, Resources, Stage, StageError, Summary, Validator};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -375,6 +375,11 @@ impl Stage for ElectromechanicsStage {
 
     fn implementation_digest(&self) -> &'static str {
         mefi_stage::implementation_digest!()
+    }
+
+    /// A beat of coupled electromechanics: tens of minutes to hours at the paper's levels: a job of its own.
+    fn resources(&self) -> Resources {
+        Resources::own_job(8, 16384, 480)
     }
 
     fn run(

@@ -6,7 +6,7 @@ use mefi_cardiac::{
     CardiacError, CellModel, Conductivities, Monodomain, MonodomainOptions, StimulusRegion,
 };
 use mefi_mesh::{Field, TetMesh};
-use mefi_stage::{Context, Params, Stage, StageError, Summary, Validator};
+use mefi_stage::{Context, Params, Resources, Stage, StageError, Summary, Validator};
 use serde::{Deserialize, Serialize};
 
 fn d_duration() -> f64 {
@@ -205,6 +205,11 @@ impl Stage for ElectrophysiologyStage {
 
     fn implementation_digest(&self) -> &'static str {
         mefi_stage::implementation_digest!()
+    }
+
+    /// One 600 ms monodomain beat per case: minutes on a few cores: a job of its own.
+    fn resources(&self) -> Resources {
+        Resources::own_job(4, 8192, 120)
     }
 
     fn run(

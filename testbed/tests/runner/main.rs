@@ -6,4 +6,5 @@ mod sandbox;
 mod commands;
 mod failures;
 mod freshness;
+mod slurm;
 mod validation;

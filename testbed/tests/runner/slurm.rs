@@ -1,0 +1,385 @@
+//! `mefi run --executor slurm` against a real Slurm (a one-node cluster on localhost: `.ci/slurm
+//! up`; `.ci/run` brings one up). Skipped, with a message, only where slurmctld is not installed;
+//! where it is installed, a cluster that does not answer fails the tests.
+
+use super::sandbox::{CHAIN, CHAIN_INSTANCES, Sandbox, set};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// Whether to run: false (with a message) where Slurm is not installed; panics where it is
+/// installed but no cluster answers.
+fn slurm() -> bool {
+    let installed = Command::new("sh")
+        .args(["-c", "command -v slurmctld || test -x /usr/sbin/slurmctld"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !installed {
+        eprintln!("skipped: slurmctld is not installed (`.ci/slurm install && .ci/slurm up`)");
+        return false;
+    }
+    let answers = Command::new("sinfo")
+        .args(["--noheader", "--format=%T"])
+        .output()
+        .is_ok_and(|o| o.status.success() && !o.stdout.is_empty());
+    assert!(
+        answers,
+        "slurmctld is installed but no cluster answers `sinfo`: start one with `.ci/slurm up`"
+    );
+    true
+}
+
+/// instance → tree digest, from `mefi show`.
+fn trees(s: &Sandbox, extra: &[&str]) -> BTreeMap<String, String> {
+    s.plan(extra)
+        .iter()
+        .map(|r| {
+            let name = r["instance"].as_str().unwrap_or_default().to_string();
+            let mut args = vec![];
+            args.extend_from_slice(extra);
+            let shown = s.show(&name, &args);
+            let tree = shown["manifest"]["tree_digest"]
+                .as_str()
+                .unwrap_or_default()
+                .to_string();
+            (name, tree)
+        })
+        .collect()
+}
+
+/// The Slurm job ids the head printed (`Slurm job N: …`), in order.
+fn job_ids(stderr: &str) -> Vec<u64> {
+    stderr
+        .lines()
+        .filter_map(|l| {
+            l.strip_prefix("Slurm job ")?
+                .split(':')
+                .next()?
+                .parse()
+                .ok()
+        })
+        .collect()
+}
+
+/// `cache/slurm/submissions.log`: instance → how many times it was submitted.
+fn submissions(dir: &Path) -> BTreeMap<String, usize> {
+    let text = std::fs::read_to_string(dir.join("cache/slurm/submissions.log")).unwrap_or_default();
+    let mut n = BTreeMap::new();
+    for line in text.lines() {
+        if let Some(instance) = line.split_whitespace().nth(2) {
+            *n.entry(instance.to_string()).or_insert(0) += 1;
+        }
+    }
+    n
+}
+
+/// (job id, state) of every job squeue lists.
+fn squeue_mine() -> Vec<(String, String)> {
+    let out = Command::new("squeue")
+        .args(["--noheader", "--me", "--format=%i|%T"])
+        .output()
+        .expect("run squeue");
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| l.split_once('|'))
+        .map(|(a, b)| (a.trim().to_string(), b.trim().to_string()))
+        .collect()
+}
+
+fn scontrol_show_job(id: u64) -> String {
+    let out = Command::new("scontrol")
+        .args(["show", "job", &id.to_string()])
+        .output()
+        .expect("run scontrol");
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn the_chain_through_slurm_gives_the_local_artifacts_with_small_instances_packed() {
+    if !slurm() {
+        return;
+    }
+    let local = Sandbox::new(CHAIN);
+    local.mefi(&["run", "-q"]).ok();
+    let cluster = Sandbox::new(CHAIN);
+    let run = cluster
+        .mefi(&["run", "--executor", "slurm", "--poll-s", "0.2"])
+        .ok();
+    assert_eq!(cluster.executed().len(), CHAIN_INSTANCES, "{}", run.stderr);
+    let (a, b) = (trees(&local, &[]), trees(&cluster, &[]));
+    assert_eq!(a.len(), CHAIN_INSTANCES);
+    assert_eq!(a, b, "Slurm and local artifacts differ");
+    // Four waves (src; mesh and lines; after; report): far fewer jobs than instances.
+    let jobs = job_ids(&run.stderr);
+    assert!(
+        (4..CHAIN_INSTANCES).contains(&jobs.len()),
+        "{} jobs for {CHAIN_INSTANCES} instances:\n{}",
+        jobs.len(),
+        run.stderr
+    );
+    assert!(run.stderr.contains("log: "), "{}", run.stderr);
+    assert!(submissions(cluster.path()).values().all(|&n| n == 1));
+    // A second run finds everything fresh and submits nothing.
+    let again = cluster.mefi(&["run", "--executor", "slurm"]).ok();
+    assert!(job_ids(&again.stderr).is_empty(), "{}", again.stderr);
+    assert!(cluster.executed().is_empty());
+    // `gc` removes the folders of the ended jobs; the artifacts stay.
+    cluster.mefi(&["gc"]).ok();
+    for sub in ["slurm/batches", "slurm/markers", "slurm/submitted"] {
+        assert!(cluster.files_under(sub).is_empty(), "{sub} after gc");
+    }
+    assert_eq!(trees(&cluster, &[]), a);
+}
+
+#[test]
+fn a_failing_instance_stops_its_dependents_and_is_reported_with_its_job_and_log() {
+    if !slurm() {
+        return;
+    }
+    let s = Sandbox::new(CHAIN);
+    let run = s.mefi_env(
+        &["run", "--executor", "slurm", "--poll-s", "0.2"],
+        &[("MEFI_TESTBED_FAIL", "lines/c2:error")],
+    );
+    assert_eq!(run.code, 3, "{}", run.stderr);
+    let failed = run
+        .stderr
+        .lines()
+        .find(|l| l.starts_with("FAILED lines/c2:"))
+        .unwrap_or_else(|| panic!("no failure line:\n{}", run.stderr));
+    assert!(
+        failed.contains("solver diverged at time step 3"),
+        "{failed}"
+    );
+    assert!(failed.contains("(Slurm job "), "{failed}");
+    assert!(
+        failed.contains("slurm-") && failed.contains(".out"),
+        "{failed}"
+    );
+    assert!(run.stderr.contains("log: "), "{}", run.stderr);
+    for skipped in [
+        "skipped after/c2: its input lines/c2 failed",
+        "skipped report",
+    ] {
+        assert!(run.stderr.contains(skipped), "{skipped}:\n{}", run.stderr);
+    }
+    let executed = s.executed();
+    assert!(!executed.contains(&"after/c2".to_string()), "{executed:?}");
+    assert!(executed.contains(&"after/c1".to_string()), "{executed:?}");
+    // The failed instance's own log is kept where the message says.
+    let log = run
+        .stderr
+        .lines()
+        .skip_while(|l| !l.starts_with("FAILED lines/c2:"))
+        .nth(1)
+        .and_then(|l| l.trim().strip_prefix("log: "))
+        .unwrap_or_default()
+        .to_string();
+    let text = std::fs::read_to_string(&log).unwrap_or_default();
+    assert!(text.contains("lines/c2 failed"), "{log}: {text}");
+    // Mended, the run builds only what is missing.
+    s.mefi(&["run", "--executor", "slurm", "--poll-s", "0.2"])
+        .ok();
+    assert_eq!(
+        s.executed(),
+        set(&["after/c2", "lines/c2", "report"]),
+        "a rerun builds the failed instance and what it stopped"
+    );
+}
+
+/// src (small, packed) → slow (a job each, 3 s) → after (a job each, at once), for three cases.
+const SLOW: &str = "\
+study: slow
+cases: {c1: {}, c2: {}, c3: {}}
+stages:
+  src:
+    kind: text
+    over: [cases]
+    params: {text: hello}
+  slow:
+    kind: slow
+    over: [cases]
+    inputs: {up: src}
+    params: {chunks: 30, chunk_ms: 100}
+  after:
+    kind: slow
+    over: [cases]
+    inputs: {up: slow}
+    params: {chunks: 1, chunk_ms: 0}
+";
+
+#[test]
+fn a_head_killed_mid_run_and_restarted_resubmits_nothing_finished_or_running() {
+    if !slurm() {
+        return;
+    }
+    let s = Sandbox::new(SLOW);
+    let mut head = s
+        .command(&["run", "--executor", "slurm", "--poll-s", "0.2"])
+        .stderr(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("start the head");
+    let start = Instant::now();
+    while submissions(s.path())
+        .keys()
+        .filter(|k| k.starts_with("slow/"))
+        .count()
+        < 3
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the slow jobs were not submitted: {:?}",
+            submissions(s.path())
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    head.kill().expect("SIGKILL the head");
+    let _ = head.wait();
+    // The slow jobs go on without their head (3 s each on 2 cores: one still queued or running).
+    let restarted = s
+        .mefi(&["run", "--executor", "slurm", "--poll-s", "0.2"])
+        .ok();
+    assert!(
+        restarted.stderr.contains("(submitted earlier) is still"),
+        "the restarted head did not follow the running jobs:\n{}",
+        restarted.stderr
+    );
+    let counts = submissions(s.path());
+    assert_eq!(counts.len(), 9, "{counts:?}");
+    assert!(
+        counts.values().all(|&n| n == 1),
+        "an instance was submitted twice: {counts:?}\n{}",
+        restarted.stderr
+    );
+    let mut executed = s.executed();
+    executed.dedup();
+    assert_eq!(executed.len(), 9, "each instance built once: {executed:?}");
+    assert!(s.to_run(&[]).is_empty(), "everything is fresh");
+}
+
+#[test]
+fn resource_requests_reach_sbatch() {
+    if !slurm() {
+        return;
+    }
+    let pipeline = "\
+study: resources
+cases: {c1: {}, c2: {}}
+stages:
+  src:
+    kind: text
+    over: [cases]
+    params: {text: hello}
+    resources: {cpus: 2, memory_mb: 300, time_limit_min: 7}
+  big:
+    kind: slow
+    over: [cases]
+    inputs: {up: src}
+    params: {chunks: 1, chunk_ms: 0}
+    resources: {memory_mb: 200, time_limit_min: 3}
+";
+    let s = Sandbox::new(pipeline);
+    let run = s
+        .mefi(&["run", "--executor", "slurm", "--poll-s", "0.2"])
+        .ok();
+    let jobs = job_ids(&run.stderr);
+    assert_eq!(
+        jobs.len(),
+        3,
+        "one packed job for src, one each for big:\n{}",
+        run.stderr
+    );
+    let packed = scontrol_show_job(jobs[0]);
+    for field in [
+        "NumCPUs=2",
+        "MinMemoryNode=300M",
+        "TimeLimit=00:14:00",
+        "JobName=mefi:src/c1+1",
+    ] {
+        assert!(packed.contains(field), "{field} in:\n{packed}");
+    }
+    for &id in &jobs[1..] {
+        let own = scontrol_show_job(id);
+        // `slow`'s own hint (1 cpu) under the pipeline's memory and time.
+        for field in [
+            "NumCPUs=1",
+            "MinMemoryNode=200M",
+            "TimeLimit=00:03:00",
+            "JobName=mefi:big/c",
+        ] {
+            assert!(own.contains(field), "{field} in:\n{own}");
+        }
+    }
+}
+
+#[test]
+fn an_instance_the_cluster_cannot_hold_is_refused_with_sbatch_s_reason() {
+    if !slurm() {
+        return;
+    }
+    let pipeline = "\
+study: too-big
+stages:
+  src:
+    kind: text
+    params: {text: hello}
+    resources: {cpus: 4096}
+";
+    let s = Sandbox::new(pipeline);
+    let run = s.mefi(&["run", "--executor", "slurm"]);
+    assert_eq!(run.code, 3, "{}", run.stderr);
+    // Slurm either refuses it at once or queues it with a reason it will never start for.
+    assert!(
+        run.stderr.contains("FAILED src: sbatch refused the job:")
+            || run.stderr.contains("cannot start as requested (pending: "),
+        "{}",
+        run.stderr
+    );
+    for id in job_ids(&run.stderr) {
+        let left = squeue_mine();
+        assert!(
+            !left.contains(&(id.to_string(), "PENDING".to_string())),
+            "job {id} is left pending: {left:?}"
+        );
+    }
+}
+
+#[test]
+fn bad_resources_and_slurm_flags_for_the_local_executor_are_refused() {
+    let typo = Sandbox::new(
+        "study: t\nstages:\n  src:\n    kind: text\n    params: {text: a}\n    resources: {cpu: 2}\n",
+    );
+    let run = typo.mefi(&["plan"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    for part in [
+        "pipeline.yaml:6:",
+        "`stages.src.resources.cpu`",
+        "cpus, memory_mb, time_limit_min, pack, partition",
+    ] {
+        assert!(run.stderr.contains(part), "{part}:\n{}", run.stderr);
+    }
+    let zero = Sandbox::new(
+        "study: t\nstages:\n  src:\n    kind: text\n    params: {text: a}\n    resources: {cpus: 0, time_limit_min: 0}\n",
+    );
+    let run = zero.mefi(&["plan"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    for part in [
+        "`stages.src.resources.cpus`: cpus 0 is out of range",
+        "1 ≤ cpus ≤ 4096",
+        "`stages.src.resources.time_limit_min`",
+    ] {
+        assert!(run.stderr.contains(part), "{part}:\n{}", run.stderr);
+    }
+    let local = Sandbox::new(CHAIN);
+    let run = local.mefi(&["run", "--partition", "debug"]);
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(
+        run.stderr
+            .contains("--partition applies to `--executor slurm` only"),
+        "{}",
+        run.stderr
+    );
+    assert!(local.executed().is_empty());
+}
