@@ -851,7 +851,6 @@ mod tests {
 
     use crate::domain::Domain;
     use crate::solver::{Collision, Macroscopic};
-    use crate::verification::geodesic_sphere;
 
     fn lattice(dims: [usize; 3], periodic: [bool; 3]) -> Lattice<f64> {
         let mut l = Lattice::new(
@@ -876,14 +875,14 @@ mod tests {
 
     /// A sphere of radius `r` (lattice units) about `centre`, `f`² triangles per icosahedron face.
     fn sphere(r: f64, centre: [f64; 3], f: usize) -> Surface {
-        let mesh = geodesic_sphere(r, centre, f);
+        let mesh = TriMesh::icosphere(r, centre, f);
         Surface::from_triangles(mesh.nodes, mesh.tris).unwrap()
     }
 
     /// The vertex areas of a closed triangulation add up to its area, and move with it.
     #[test]
     fn vertex_areas_add_up_to_the_surface_area() {
-        let mesh = geodesic_sphere(2.0, [5.0, 5.0, 5.0], 5);
+        let mesh = TriMesh::icosphere(2.0, [5.0, 5.0, 5.0], 5);
         let frame = LatticeFrame {
             origin_mm: [1.0, 1.0, 1.0],
             dx_mm: 0.5,
@@ -916,7 +915,7 @@ mod tests {
     /// The surface goes back to mm with its fields in SI units, and writes as a `.vtu`.
     #[test]
     fn a_surface_writes_in_mm_and_si_units() {
-        let mesh = geodesic_sphere(2.0, [5.0, 5.0, 5.0], 3);
+        let mesh = TriMesh::icosphere(2.0, [5.0, 5.0, 5.0], 3);
         let frame = LatticeFrame {
             origin_mm: [1.0, 1.0, 1.0],
             dx_mm: 0.5,

@@ -515,8 +515,6 @@ impl Surface {
 
 #[cfg(test)]
 mod tests {
-    use std::collections::BTreeMap;
-
     use mefi_mesh::closed_surface_volume;
 
     use super::*;
@@ -549,71 +547,12 @@ mod tests {
         }
     }
 
-    /// The icosahedron subdivided `level` times, its nodes on the sphere of `radius` about
-    /// `centre` (lattice units), triangles outward.
+    /// The icosahedron subdivided `level` times (each triangle into 4: [`TriMesh::icosphere`]
+    /// at frequency 2^level), its nodes on the sphere of `radius` about `centre` (lattice
+    /// units), triangles outward.
     fn icosphere(level: usize, radius: f64, centre: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-        let t = (1.0 + 5f64.sqrt()) / 2.0;
-        let mut nodes: Vec<[f64; 3]> = vec![
-            [-1.0, t, 0.0],
-            [1.0, t, 0.0],
-            [-1.0, -t, 0.0],
-            [1.0, -t, 0.0],
-            [0.0, -1.0, t],
-            [0.0, 1.0, t],
-            [0.0, -1.0, -t],
-            [0.0, 1.0, -t],
-            [t, 0.0, -1.0],
-            [t, 0.0, 1.0],
-            [-t, 0.0, -1.0],
-            [-t, 0.0, 1.0],
-        ];
-        let mut tris: Vec<[u32; 3]> = vec![
-            [0, 11, 5],
-            [0, 5, 1],
-            [0, 1, 7],
-            [0, 7, 10],
-            [0, 10, 11],
-            [1, 5, 9],
-            [5, 11, 4],
-            [11, 10, 2],
-            [10, 7, 6],
-            [7, 1, 8],
-            [3, 9, 4],
-            [3, 4, 2],
-            [3, 2, 6],
-            [3, 6, 8],
-            [3, 8, 9],
-            [4, 9, 5],
-            [2, 4, 11],
-            [6, 2, 10],
-            [8, 6, 7],
-            [9, 8, 1],
-        ];
-        for _ in 0..level {
-            let mut middle = BTreeMap::new();
-            let mut mid = |a: u32, b: u32, nodes: &mut Vec<[f64; 3]>| {
-                *middle.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                    let (p, q) = (nodes[a as usize], nodes[b as usize]);
-                    nodes.push([0, 1, 2].map(|k| 0.5 * (p[k] + q[k])));
-                    (nodes.len() - 1) as u32
-                })
-            };
-            let mut finer = Vec::with_capacity(4 * tris.len());
-            for [a, b, c] in tris {
-                let (ab, bc, ca) = (
-                    mid(a, b, &mut nodes),
-                    mid(b, c, &mut nodes),
-                    mid(c, a, &mut nodes),
-                );
-                finer.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-            }
-            tris = finer;
-        }
-        for p in &mut nodes {
-            let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-            *p = [0, 1, 2].map(|k| centre[k] + radius * p[k] / r);
-        }
-        (nodes, tris)
+        let mesh = TriMesh::icosphere(radius, centre, 1 << level);
+        (mesh.nodes, mesh.tris)
     }
 
     /// A closed cylinder of `radius` about `centre` (the two coordinates across `axis`, lattice

@@ -1,5 +1,5 @@
 //! Small meshes for the unit tests: the unit cube (1 mm) split into 6 tetrahedra, its boundary
-//! surface, jittered structured tet grids and icospheres.
+//! surface and jittered structured tet grids (spheres: [`TriMesh::icosphere`]).
 
 use std::collections::BTreeMap;
 
@@ -126,84 +126,6 @@ fn boundary_faces(nodes: &[Point], tets: &[[u32; 4]], side: f64) -> (Vec<[u32; 3
         }
     }
     (faces, tags)
-}
-
-/// An icosahedron of circumradius `r` mm refined `level` times (each triangle into 4, new
-/// vertices projected onto the sphere), outward oriented.
-pub(crate) fn icosphere(level: usize, r: f64) -> TriMesh {
-    let g = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut nodes: Vec<Point> = vec![
-        [-1.0, g, 0.0],
-        [1.0, g, 0.0],
-        [-1.0, -g, 0.0],
-        [1.0, -g, 0.0],
-        [0.0, -1.0, g],
-        [0.0, 1.0, g],
-        [0.0, -1.0, -g],
-        [0.0, 1.0, -g],
-        [g, 0.0, -1.0],
-        [g, 0.0, 1.0],
-        [-g, 0.0, -1.0],
-        [-g, 0.0, 1.0],
-    ];
-    let mut tris: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    let project = |p: Point| {
-        let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-        p.map(|c| c * r / l)
-    };
-    nodes = nodes.into_iter().map(project).collect();
-    for _ in 0..level {
-        let mut mid: BTreeMap<(u32, u32), u32> = BTreeMap::new();
-        let mut next = Vec::with_capacity(tris.len() * 4);
-        for t in &tris {
-            let mut m = [0u32; 3];
-            for e in 0..3 {
-                let (a, b) = (t[e], t[(e + 1) % 3]);
-                let key = (a.min(b), a.max(b));
-                m[e] = *mid.entry(key).or_insert_with(|| {
-                    let (p, q) = (nodes[a as usize], nodes[b as usize]);
-                    nodes.push(project([p[0] + q[0], p[1] + q[1], p[2] + q[2]]));
-                    (nodes.len() - 1) as u32
-                });
-            }
-            next.extend([
-                [t[0], m[0], m[2]],
-                [m[0], t[1], m[1]],
-                [m[2], m[1], t[2]],
-                m,
-            ]);
-        }
-        tris = next;
-    }
-    let n = tris.len();
-    TriMesh {
-        nodes,
-        tris,
-        tri_tags: vec![1; n],
-        tags: BTreeMap::from([(1, "sphere".to_string())]),
-        ..Default::default()
-    }
 }
 
 /// A deterministic pseudo-random number in [0, 1) (Knuth's MMIX linear congruential generator).

@@ -6,6 +6,7 @@
 mod error;
 #[cfg(test)]
 mod fixtures;
+mod icosphere;
 mod npy;
 mod npy_array;
 mod predicates;

@@ -1,7 +1,6 @@
 //! Tests of the predicates in `predicates.rs`.
 
 use super::*;
-use crate::fixtures::icosphere;
 
 const T: [Point; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
 
@@ -95,36 +94,28 @@ fn brute_force(a: &TriMesh, b: &TriMesh) -> Option<(usize, usize)> {
     })
 }
 
-fn shifted(m: &TriMesh, d: Point) -> TriMesh {
-    let mut m = m.clone();
-    m.nodes
-        .iter_mut()
-        .for_each(|p| *p = [p[0] + d[0], p[1] + d[1], p[2] + d[2]]);
-    m
-}
-
 #[test]
 fn surfaces_intersect_finds_first_pair_or_none() {
-    let a = icosphere(3, 1.0);
-    let far = shifted(&icosphere(2, 0.8), [2.5, 0.0, 0.0]);
+    let a = TriMesh::icosphere(1.0, [0.0; 3], 8);
+    let far = TriMesh::icosphere(0.8, [2.5, 0.0, 0.0], 4);
     assert_eq!(surfaces_intersect(&a, &far), None);
-    let inside = icosphere(2, 0.5);
+    let inside = TriMesh::icosphere(0.5, [0.0; 3], 4);
     assert_eq!(
         surfaces_intersect(&a, &inside),
         None,
         "nested, not touching"
     );
     for d in [[1.5, 0.0, 0.0], [0.3, -1.2, 0.9], [0.0, 0.0, -1.7]] {
-        let b = shifted(&icosphere(2, 0.8), d);
+        let b = TriMesh::icosphere(0.8, d, 4);
         let found = surfaces_intersect(&a, &b);
         assert!(found.is_some());
-        assert_eq!(found, brute_force(&a, &b), "shift {d:?}");
+        assert_eq!(found, brute_force(&a, &b), "centre {d:?}");
     }
 }
 
 #[test]
 fn surfaces_intersect_finds_a_planted_triangle() {
-    let a = icosphere(3, 1.0);
+    let a = TriMesh::icosphere(1.0, [0.0; 3], 8);
     // A small triangle straddling the sphere near (0, 0, 1).
     let planted = TriMesh {
         nodes: vec![[0.0, 0.0, 0.95], [0.01, 0.0, 1.05], [0.0, 0.01, 1.05]],
@@ -132,7 +123,7 @@ fn surfaces_intersect_finds_a_planted_triangle() {
         tri_tags: vec![1],
         ..Default::default()
     };
-    let mut b = shifted(&icosphere(1, 0.3), [5.0, 5.0, 5.0]);
+    let mut b = TriMesh::icosphere(0.3, [5.0, 5.0, 5.0], 2);
     let n = b.nodes.len() as u32;
     b.nodes.extend(planted.nodes.iter());
     b.tris.push([n, n + 1, n + 2]);

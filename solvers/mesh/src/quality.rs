@@ -160,7 +160,7 @@ pub fn boundary_check(mesh: &TriMesh) -> (usize, usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fixtures::{cube_grid, cube_surface, icosphere, unit_cube};
+    use crate::fixtures::{cube_grid, cube_surface, unit_cube};
 
     fn regular() -> [Point; 4] {
         let s = 1.0 / 2f64.sqrt();
@@ -258,24 +258,5 @@ mod tests {
         let mut moved = s;
         moved.nodes.iter_mut().for_each(|p| p[0] += 50.0);
         assert!((closed_surface_volume(&moved, None) - 1.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn icosphere_volume_converges_at_second_order() {
-        let r = 2.0;
-        let exact = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-        let errors: Vec<f64> = (1..=5)
-            .map(|level| {
-                let s = icosphere(level, r);
-                assert_eq!(boundary_check(&s), (0, 0));
-                exact - closed_surface_volume(&s, None)
-            })
-            .collect();
-        for w in errors.windows(2) {
-            assert!(w[0] > 0.0 && w[1] > 0.0, "inscribed: {errors:?}");
-            let order = (w[0] / w[1]).log2();
-            assert!((1.8..=2.2).contains(&order), "order {order}, {errors:?}");
-        }
-        assert!(errors[4] / exact < 1e-3);
     }
 }

@@ -37,8 +37,6 @@
 //! r < R − 2 relative to the sphere's, which the outer shear drags through the diffuse
 //! interface), and (full size) the leakage of plain direct forcing, one correction per step.
 
-use std::collections::BTreeMap;
-
 use mefi_mesh::TriMesh;
 use mefi_validation::{Case, CaseError, Criterion, Row, Size};
 use num_complex::Complex64;
@@ -299,83 +297,6 @@ pub fn ib_stokes_second(depth: f64) -> Result<StokesResult, CaseError> {
     })
 }
 
-/// A geodesic sphere: the icosahedron with each face cut into `frequency`² triangles, projected
-/// onto the sphere of radius `radius` about `centre` (any length unit), outward oriented.
-pub fn geodesic_sphere(radius: f64, centre: [f64; 3], frequency: usize) -> TriMesh {
-    let g = (1.0 + 5f64.sqrt()) / 2.0;
-    let corners: [[f64; 3]; 12] = [
-        [-1.0, g, 0.0],
-        [1.0, g, 0.0],
-        [-1.0, -g, 0.0],
-        [1.0, -g, 0.0],
-        [0.0, -1.0, g],
-        [0.0, 1.0, g],
-        [0.0, -1.0, -g],
-        [0.0, 1.0, -g],
-        [g, 0.0, -1.0],
-        [g, 0.0, 1.0],
-        [-g, 0.0, -1.0],
-        [-g, 0.0, 1.0],
-    ];
-    let faces: [[usize; 3]; 20] = [
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    let n = frequency.max(1);
-    let mut index: BTreeMap<[i64; 3], u32> = BTreeMap::new();
-    let mut nodes = Vec::new();
-    let mut tris = Vec::new();
-    for f in faces {
-        let [a, b, c] = f.map(|k| corners[k]);
-        let mut vertex = |i: usize, j: usize| -> u32 {
-            let (wa, wb, wc) = ((n - i - j) as f64, i as f64, j as f64);
-            let p: [f64; 3] = std::array::from_fn(|k| wa * a[k] + wb * b[k] + wc * c[k]);
-            let norm = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-            let dir = p.map(|x| x / norm);
-            let key = dir.map(|x| (x * (1u64 << 40) as f64).round() as i64);
-            *index.entry(key).or_insert_with(|| {
-                nodes.push(std::array::from_fn(|k| centre[k] + radius * dir[k]));
-                (nodes.len() - 1) as u32
-            })
-        };
-        for i in 0..n {
-            for j in 0..n - i {
-                let (p, q, r) = (vertex(i, j), vertex(i + 1, j), vertex(i, j + 1));
-                tris.push([p, q, r]);
-                if i + j + 1 < n {
-                    let s = vertex(i + 1, j + 1);
-                    tris.push([q, s, r]);
-                }
-            }
-        }
-    }
-    TriMesh {
-        tri_tags: vec![1; tris.len()],
-        tags: [(1, "sphere".to_string())].into_iter().collect(),
-        nodes,
-        tris,
-        ..Default::default()
-    }
-}
-
 /// The longest edge of a triangle mesh.
 fn longest_edge(nodes: &[[f64; 3]], tris: &[[u32; 3]]) -> f64 {
     let mut longest = 0.0f64;
@@ -505,7 +426,7 @@ pub fn ib_translating_sphere(radius: f64, forcing: Forcing) -> Result<LeakageRes
     };
     let mut frequency = 1;
     let mesh = loop {
-        let mesh = geodesic_sphere(radius * SPHERE_DX_MM, frame.to_mm(centre), frequency);
+        let mesh = TriMesh::icosphere(radius * SPHERE_DX_MM, frame.to_mm(centre), frequency);
         if longest_edge(&mesh.nodes, &mesh.tris) <= SPHERE_SPACING * SPHERE_DX_MM {
             break mesh;
         }
@@ -814,22 +735,3 @@ const COUETTE_NOTE: &str = "at most 3.5 % at n_y = 64 (test), 1.75 % at 128 (ful
 const STOKES_L2_TEST: f64 = 0.20;
 const STOKES_L2_FULL: f64 = 0.10;
 const STOKES_NOTE: &str = "at most 20 % at δ = 8 dx (test), 10 % at δ = 16 dx (full): the measured 16.4 % and 7.9 % with about 25 % margin. Measured 35.6, 16.4, 7.9 % at δ = 4, 8, 16 dx: the same first-order interface error as Couette's (the plate's shear rate is U/δ), large at δ = 4 where the kernel's ±2 dx band is half the penetration depth";
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The geodesic sphere is closed and outward: its volume is within the polyhedron's
-    /// deficit of 4πR³/3, and it has 10 f² + 2 vertices.
-    #[test]
-    fn the_geodesic_sphere_is_closed_and_outward() {
-        let f = 6;
-        let mesh = geodesic_sphere(2.0, [1.0, -1.0, 3.0], f);
-        assert_eq!(mesh.nodes.len(), 10 * f * f + 2);
-        assert_eq!(mesh.tris.len(), 20 * f * f);
-        assert_eq!(mefi_mesh::boundary_check(&mesh).0, 0);
-        let v = mefi_mesh::closed_surface_volume(&mesh, None);
-        let exact = 4.0 / 3.0 * std::f64::consts::PI * 8.0;
-        assert!(v > 0.97 * exact && v < exact, "{v} vs {exact}");
-    }
-}
