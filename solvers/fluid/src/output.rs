@@ -12,8 +12,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use base64::Engine as _;
-use base64::engine::general_purpose::STANDARD as BASE64;
+use mefi_mesh::vtk_xml::push_data_array;
 use rayon::prelude::*;
 use thiserror::Error;
 
@@ -204,7 +203,7 @@ pub fn write_vti(
             }
             FieldData::Mask(v) => {
                 let bytes: Vec<u8> = v.iter().map(|&b| u8::from(b)).collect();
-                push_array(&mut s, "UInt8", name, 1, &bytes);
+                push_data_array(&mut s, "UInt8", Some(name), 1, &bytes);
             }
         }
     }
@@ -288,42 +287,7 @@ fn push_floats(
         ),
         Precision::Float64 => ("Float64", values.flat_map(|v| v.to_le_bytes()).collect()),
     };
-    push_array(s, ty, name, components, &bytes);
-}
-
-/// Appends one inline binary `DataArray`: base64 of the `u64` little-endian byte count followed
-/// by the little-endian `data` bytes.
-fn push_array(s: &mut String, ty: &str, name: &str, components: usize, data: &[u8]) {
-    let mut raw = Vec::with_capacity(8 + data.len());
-    raw.extend_from_slice(&(data.len() as u64).to_le_bytes());
-    raw.extend_from_slice(data);
-    let _ = write!(
-        s,
-        "        <DataArray type=\"{ty}\" Name=\"{}\"",
-        xml_escape(name)
-    );
-    if components != 1 {
-        let _ = write!(s, " NumberOfComponents=\"{components}\"");
-    }
-    s.push_str(" format=\"binary\">");
-    BASE64.encode_string(&raw, s);
-    s.push_str("</DataArray>\n");
-}
-
-/// Escapes the five XML special characters for use inside a double-quoted attribute.
-fn xml_escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c => out.push(c),
-        }
-    }
-    out
+    push_data_array(s, ty, Some(name), components, &bytes);
 }
 
 #[cfg(test)]

@@ -14,6 +14,7 @@ mod quality;
 mod topology;
 mod types;
 mod vec3;
+pub mod vtk_xml;
 mod vtu;
 
 pub use error::MeshError;

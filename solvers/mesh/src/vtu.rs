@@ -15,9 +15,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use base64::Engine as _;
-use base64::engine::general_purpose::STANDARD as BASE64;
-
+use crate::vtk_xml::{push_data_array, xml_escape};
 use crate::{Field, MeshError, Point, TetMesh, TriMesh};
 
 /// VTK cell type of a linear tetrahedron.
@@ -144,7 +142,7 @@ fn write_piece(path: &Path, piece: &Piece) -> Result<(), MeshError> {
                 .iter()
                 .flat_map(|&t| i32::from(t).to_le_bytes())
                 .collect();
-            push_array(&mut s, "Int32", Some("tag"), 1, &bytes);
+            push_data_array(&mut s, "Int32", Some("tag"), 1, &bytes);
         }
         for f in piece.cell_fields {
             push_f64_array(&mut s, Some(&f.name), f.components, &f.values);
@@ -164,7 +162,7 @@ fn write_piece(path: &Path, piece: &Piece) -> Result<(), MeshError> {
         .flat_map(|c| c.iter())
         .flat_map(|&i| i64::from(i).to_le_bytes())
         .collect();
-    push_array(&mut s, "Int64", Some("connectivity"), 1, &connectivity);
+    push_data_array(&mut s, "Int64", Some("connectivity"), 1, &connectivity);
     let mut end = 0i64;
     let offsets: Vec<u8> = piece
         .cells
@@ -174,9 +172,9 @@ fn write_piece(path: &Path, piece: &Piece) -> Result<(), MeshError> {
             end.to_le_bytes()
         })
         .collect();
-    push_array(&mut s, "Int64", Some("offsets"), 1, &offsets);
+    push_data_array(&mut s, "Int64", Some("offsets"), 1, &offsets);
     let types = vec![piece.cell_type; n_cells];
-    push_array(&mut s, "UInt8", Some("types"), 1, &types);
+    push_data_array(&mut s, "UInt8", Some("types"), 1, &types);
     s.push_str("      </Cells>\n");
 
     s.push_str("    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
@@ -203,56 +201,12 @@ fn check_fields(path: &Path, kind: &str, fields: &[Field], count: usize) -> Resu
 
 fn push_f64_array(s: &mut String, name: Option<&str>, components: usize, values: &[f64]) {
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    push_array(s, "Float64", name, components, &bytes);
-}
-
-/// Appends one inline binary `DataArray`: base64 of the `u64` little-endian byte count followed
-/// by the little-endian `data` bytes.
-fn push_array(s: &mut String, ty: &str, name: Option<&str>, components: usize, data: &[u8]) {
-    let mut raw = Vec::with_capacity(8 + data.len());
-    raw.extend_from_slice(&(data.len() as u64).to_le_bytes());
-    raw.extend_from_slice(data);
-    let _ = write!(s, "        <DataArray type=\"{ty}\"");
-    if let Some(name) = name {
-        let _ = write!(s, " Name=\"{}\"", xml_escape(name));
-    }
-    if components != 1 {
-        let _ = write!(s, " NumberOfComponents=\"{components}\"");
-    }
-    s.push_str(" format=\"binary\">");
-    BASE64.encode_string(&raw, s);
-    s.push_str("</DataArray>\n");
-}
-
-/// Escapes the five XML special characters for use inside a double-quoted attribute.
-fn xml_escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c => out.push(c),
-        }
-    }
-    out
+    push_data_array(s, "Float64", name, components, &bytes);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn data_array_is_base64_of_u64_length_then_data() {
-        let mut s = String::new();
-        push_array(&mut s, "UInt8", Some("a<b"), 1, &[1, 2, 3]);
-        let body = s.split('>').nth(1).unwrap().split('<').next().unwrap();
-        let raw = BASE64.decode(body).unwrap();
-        assert_eq!(raw, [3, 0, 0, 0, 0, 0, 0, 0, 1, 2, 3]);
-        assert!(s.contains("Name=\"a&lt;b\""));
-    }
 
     #[test]
     fn bad_field_length_is_refused_with_path() {
