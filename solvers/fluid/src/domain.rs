@@ -51,41 +51,18 @@ impl Domain {
         for z in 0..dims[2] {
             for y in 0..dims[1] {
                 for x in 0..dims[0] {
-                    let cell = d.index(x, y, z);
-                    if d.solid[cell] {
-                        continue;
-                    }
-                    let mut link = [-1.0f32; Q];
-                    let mut any = false;
-                    for (i, c) in C.iter().enumerate().skip(1) {
-                        let from = [
-                            x as i64 - c[0] as i64,
-                            y as i64 - c[1] as i64,
-                            z as i64 - c[2] as i64,
-                        ];
-                        let q = match d.wrap(from) {
-                            None => 0.5,
-                            Some(s) if d.solid[s] => {
-                                let at = |t: f64| {
-                                    phi([
-                                        x as f64 - t * c[0] as f64,
-                                        y as f64 - t * c[1] as f64,
-                                        z as f64 - t * c[2] as f64,
-                                    ])
-                                };
-                                let (mut lo, mut hi) = (0.0, 1.0);
-                                for _ in 0..BISECTION_STEPS {
-                                    let mid = 0.5 * (lo + hi);
-                                    if at(mid) < 0.0 { lo = mid } else { hi = mid }
-                                }
-                                (0.5 * (lo + hi)).max(1e-6)
-                            }
-                            Some(_) => continue,
-                        };
-                        link[i] = q as f32;
-                        any = true;
-                    }
-                    if any {
+                    let p = [x as f64, y as f64, z as f64];
+                    let link = d.wall_link_fractions([x, y, z], |c| {
+                        let at = |t: f64| phi([0, 1, 2].map(|a| p[a] - t * c[a] as f64));
+                        let (mut lo, mut hi) = (0.0, 1.0);
+                        for _ in 0..BISECTION_STEPS {
+                            let mid = 0.5 * (lo + hi);
+                            if at(mid) < 0.0 { lo = mid } else { hi = mid }
+                        }
+                        (0.5 * (lo + hi)).max(1e-6)
+                    });
+                    if let Some(link) = link {
+                        let cell = d.index(x, y, z);
                         d.boundary[cell] = d.links.len() as u32;
                         d.links.push(link);
                     }
@@ -125,6 +102,35 @@ impl Domain {
     /// Fluid nodes with at least one wall link.
     pub fn boundary_count(&self) -> usize {
         self.links.len()
+    }
+
+    /// The wall fractions of the fluid node at `node` (x, y, z), in the layout of `links`: for
+    /// each direction i ≥ 1 whose link towards x − c_i ends at a solid node, `wall(c_i)`, the
+    /// fraction q ∈ (0, 1] at which the wall cuts it; ½ where the link leaves the box through a
+    /// non-periodic face (the half-way wall); negative where x − c_i is fluid. `None` for a solid
+    /// node and for a fluid node with no wall link. Reads only `solid`, so it can run before
+    /// `boundary` and `links` are filled.
+    pub(crate) fn wall_link_fractions(
+        &self,
+        node: [usize; 3],
+        mut wall: impl FnMut([i32; 3]) -> f64,
+    ) -> Option<[f32; Q]> {
+        if self.solid[self.index(node[0], node[1], node[2])] {
+            return None;
+        }
+        let mut link = [-1.0f32; Q];
+        let mut any = false;
+        for (i, c) in C.iter().enumerate().skip(1) {
+            let from = [0, 1, 2].map(|a| node[a] as i64 - c[a] as i64);
+            let q = match self.wrap(from) {
+                None => 0.5,
+                Some(s) if self.solid[s] => wall(*c),
+                Some(_) => continue,
+            };
+            link[i] = q as f32;
+            any = true;
+        }
+        any.then_some(link)
     }
 
     /// The node at integer coordinates `p` after periodic wrapping, or None outside the box.

@@ -44,7 +44,7 @@ use rayon::prelude::*;
 use thiserror::Error;
 
 use crate::domain::Domain;
-use crate::lattice::{C, Q};
+use crate::lattice::Q;
 
 /// Where the lattice lies in the mesh's space: node (x, y, z) is at origin + dx (x, y, z) (mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -280,49 +280,30 @@ fn wall_links(d: &Domain, surface: &Surface, z: usize) -> (Vec<(usize, [f32; Q])
     let mut counts = VoxelizeReport::default();
     for y in 0..ny {
         for x in 0..nx {
-            let cell = d.index(x, y, z);
-            if d.solid[cell] {
-                continue;
-            }
-            let mut link = [-1.0f32; Q];
-            let mut any = false;
-            for (i, c) in C.iter().enumerate().skip(1) {
-                let from = [
-                    x as i64 - c[0] as i64,
-                    y as i64 - c[1] as i64,
-                    z as i64 - c[2] as i64,
-                ];
-                let q = match d.wrap(from) {
-                    None => 0.5,
-                    Some(s) if d.solid[s] => {
-                        let node = [x, y, z].map(|v| v as f64);
-                        let offset = [0, 1, 2].map(|a| node[a] + OFFSET[a]);
-                        let dir = [-c[0] as f64, -c[1] as f64, -c[2] as f64];
-                        let crossing = surface.nearest_crossing(node, dir).or_else(|| {
-                            counts.offset_links += 1;
-                            surface.nearest_crossing(offset, dir)
-                        });
-                        match crossing {
-                            Some(t) => {
-                                counts.wall_links += 1;
-                                if t < Q_MIN {
-                                    counts.clamped_links += 1;
-                                }
-                                t.max(Q_MIN)
-                            }
-                            None => {
-                                counts.fallback_links += 1;
-                                0.5
-                            }
+            let node = [x, y, z].map(|v| v as f64);
+            let link = d.wall_link_fractions([x, y, z], |c| {
+                let offset = [0, 1, 2].map(|a| node[a] + OFFSET[a]);
+                let dir = [-c[0] as f64, -c[1] as f64, -c[2] as f64];
+                let crossing = surface.nearest_crossing(node, dir).or_else(|| {
+                    counts.offset_links += 1;
+                    surface.nearest_crossing(offset, dir)
+                });
+                match crossing {
+                    Some(t) => {
+                        counts.wall_links += 1;
+                        if t < Q_MIN {
+                            counts.clamped_links += 1;
                         }
+                        t.max(Q_MIN)
                     }
-                    Some(_) => continue,
-                };
-                link[i] = q as f32;
-                any = true;
-            }
-            if any {
-                out.push((cell, link));
+                    None => {
+                        counts.fallback_links += 1;
+                        0.5
+                    }
+                }
+            });
+            if let Some(link) = link {
+                out.push((d.index(x, y, z), link));
             }
         }
     }
@@ -518,6 +499,7 @@ mod tests {
     use mefi_mesh::closed_surface_volume;
 
     use super::*;
+    use crate::lattice::C;
     use crate::verification::{OffLatticePipe, poiseuille_in, poiseuille_pipe};
 
     /// The placement of the test lattices in mm (a generic origin and spacing, so that the mm ↔
