@@ -207,6 +207,24 @@ fn check_finite(values: &[[f64; 3]], what: &'static str) -> Result<(), IbError> 
     }
 }
 
+/// Checks an array given per marker of a surface of `markers` markers: one value each
+/// ([`IbError::Length`] naming `what`), all finite ([`IbError::NotFinite`] naming `each`).
+fn check_per_marker(
+    values: &[[f64; 3]],
+    markers: usize,
+    what: &'static str,
+    each: &'static str,
+) -> Result<(), IbError> {
+    if values.len() != markers {
+        return Err(IbError::Length {
+            what,
+            expected: markers,
+            got: values.len(),
+        });
+    }
+    check_finite(values, each)
+}
+
 /// The area of each vertex: Σ (adjacent triangles' areas)/3.
 fn vertex_areas(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<f64> {
     let mut areas = vec![0.0; positions.len()];
@@ -459,14 +477,7 @@ impl ImmersedBoundary {
     /// are recomputed from its triangles.
     pub fn set_positions(&mut self, id: SurfaceId, positions: &[[f64; 3]]) -> Result<(), IbError> {
         let s = self.surface_mut(id)?;
-        if positions.len() != s.len() {
-            return Err(IbError::Length {
-                what: "positions",
-                expected: s.len(),
-                got: positions.len(),
-            });
-        }
-        check_finite(positions, "position")?;
+        check_per_marker(positions, s.len(), "positions", "position")?;
         if let Some(t) = &s.triangles {
             let areas = vertex_areas(positions, t);
             check_areas(&areas)?;
@@ -483,14 +494,7 @@ impl ImmersedBoundary {
         velocities: &[[f64; 3]],
     ) -> Result<(), IbError> {
         let s = self.surface_mut(id)?;
-        if velocities.len() != s.len() {
-            return Err(IbError::Length {
-                what: "velocities",
-                expected: s.len(),
-                got: velocities.len(),
-            });
-        }
-        check_finite(velocities, "velocity")?;
+        check_per_marker(velocities, s.len(), "velocities", "velocity")?;
         s.velocities.copy_from_slice(velocities);
         Ok(())
     }
