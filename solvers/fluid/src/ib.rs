@@ -855,6 +855,7 @@ mod tests {
 
     use crate::domain::Domain;
     use crate::solver::{Collision, Macroscopic};
+    use crate::testing::with_threads;
 
     fn lattice(dims: [usize; 3], periodic: [bool; 3]) -> Lattice<f64> {
         let mut l = Lattice::new(
@@ -1094,11 +1095,7 @@ mod tests {
     #[test]
     fn forcing_does_not_depend_on_the_thread_count() {
         let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
+            with_threads(threads, || {
                 let mut l = lattice([20, 20, 20], [true; 3]);
                 let mut ib = ImmersedBoundary::new(forcing(4));
                 let id = ib.add_surface(sphere(6.0, [9.6, 10.1, 10.3], 15));

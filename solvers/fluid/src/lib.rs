@@ -55,6 +55,8 @@ pub mod lattice;
 pub mod output;
 pub mod shear;
 pub mod solver;
+#[cfg(test)]
+mod testing;
 pub mod units;
 pub mod verification;
 pub mod voxelize;

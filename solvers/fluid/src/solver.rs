@@ -734,6 +734,7 @@ fn relax_field<const I: usize, const L: usize, T: Real>(g: &mut [[T; L]; Q], s: 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::with_threads;
 
     fn periodic_box(n: usize, tau: f64) -> Lattice<f64> {
         Lattice::new(
@@ -845,11 +846,7 @@ mod tests {
     #[test]
     fn results_do_not_depend_on_the_thread_count() {
         let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
+            with_threads(threads, || {
                 let mut l = periodic_box(8, 0.6);
                 l.initialize(|x, y, z| Macroscopic {
                     drho: 0.001 * ((x + 2 * y + 3 * z) % 5) as f64,

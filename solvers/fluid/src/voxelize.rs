@@ -500,6 +500,7 @@ mod tests {
 
     use super::*;
     use crate::lattice::C;
+    use crate::testing::with_threads;
     use crate::verification::{OffLatticePipe, poiseuille_in, poiseuille_pipe};
 
     /// The placement of the test lattices in mm (a generic origin and spacing, so that the mm ↔
@@ -1164,12 +1165,10 @@ mod tests {
         let (nodes, tris) = icosphere(3, 6.1, [8.37, 7.62, 9.05]);
         let mesh = surface(to_mm(&g, nodes), tris);
         let run = |threads: usize| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| Domain::from_surface(&mesh, &g, [true, false, false], Fluid::Inside))
-                .unwrap()
+            with_threads(threads, || {
+                Domain::from_surface(&mesh, &g, [true, false, false], Fluid::Inside)
+            })
+            .unwrap()
         };
         assert_eq!(run(1), run(2));
     }
