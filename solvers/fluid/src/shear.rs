@@ -15,6 +15,8 @@
 //! Units: lattice (ρ (dx/dt)² per unit); × [`crate::LatticeUnits::pressure_scale_pa`] · 3
 //! (= ρ_phys (dx/dt)²) for Pa.
 
+use rayon::prelude::*;
+
 use crate::solver::{Lattice, Population};
 
 /// The wall shear stress at one wall point.
@@ -91,66 +93,64 @@ pub fn strain_at<P: Population>(lattice: &Lattice<P>, p: [f64; 3]) -> Option<(f6
 /// x_w − 2n and x_w − 3n (the boundary node's own value where one of those points' cells
 /// touches a solid, in gaps narrower than about four cells).
 /// Links that leave the box through a non-periodic face are not walls of `phi` and are skipped.
+/// In node order; computed per node in parallel, so the same at any thread count.
 pub fn wall_shear_stress<P: Population>(
     lattice: &Lattice<P>,
-    phi: impl Fn([f64; 3]) -> f64,
+    phi: impl Fn([f64; 3]) -> f64 + Sync,
 ) -> Vec<WallShear> {
     let d = &lattice.domain;
     let nu = viscosity(lattice);
-    let [nx, ny, nz] = d.dims;
-    let mut out = Vec::new();
-    for z in 0..nz {
-        for y in 0..ny {
-            for x in 0..nx {
-                let cell = d.index(x, y, z);
-                if d.boundary[cell] == u32::MAX {
-                    continue;
-                }
-                let p = [x as f64, y as f64, z as f64];
-                let h = 1e-4;
-                let mut n = [0.0; 3];
-                for a in 0..3 {
-                    let (mut plus, mut minus) = (p, p);
-                    plus[a] += h;
-                    minus[a] -= h;
-                    n[a] = (phi(plus) - phi(minus)) / (2.0 * h);
-                }
-                let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-                if len.is_nan() || len <= 0.0 {
-                    continue;
-                }
-                let n = [n[0] / len, n[1] / len, n[2] / len];
-                let distance = -phi(p);
-                if !(0.0..=2.0).contains(&distance) {
-                    continue;
-                }
-                let node = lattice.node_strain(x, y, z);
-                let rho = 1.0 + node.drho;
-                let wall = [0, 1, 2].map(|a| p[a] + distance * n[a]);
-                let (a1, a2) = (INNER[0], INNER[1]);
-                let near = strain_at(lattice, [0, 1, 2].map(|a| wall[a] - a1 * n[a]));
-                let far = strain_at(lattice, [0, 1, 2].map(|a| wall[a] - a2 * n[a]));
-                let strain = match (near, far) {
-                    (Some((_, s1)), Some((_, s2))) => {
-                        let (t1, t2) = (tangential_strain(&s1, n), tangential_strain(&s2, n));
-                        [0, 1, 2].map(|k| t1[k] + a1 / (a2 - a1) * (t1[k] - t2[k]))
-                    }
-                    _ => tangential_strain(&node.strain_rate, n),
-                };
-                out.push(WallShear {
-                    node: [x, y, z],
-                    wall_point: [
-                        p[0] + distance * n[0],
-                        p[1] + distance * n[1],
-                        p[2] + distance * n[2],
-                    ],
-                    normal: n,
-                    shear_stress: strain.map(|s| -2.0 * rho * nu * s),
-                });
+    let [nx, ny, _] = d.dims;
+    (0..d.len())
+        .into_par_iter()
+        .filter_map(|cell| {
+            if d.boundary[cell] == u32::MAX {
+                return None;
             }
-        }
-    }
-    out
+            let (x, y, z) = (cell % nx, (cell / nx) % ny, cell / (nx * ny));
+            let p = [x as f64, y as f64, z as f64];
+            let h = 1e-4;
+            let mut n = [0.0; 3];
+            for a in 0..3 {
+                let (mut plus, mut minus) = (p, p);
+                plus[a] += h;
+                minus[a] -= h;
+                n[a] = (phi(plus) - phi(minus)) / (2.0 * h);
+            }
+            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            if len.is_nan() || len <= 0.0 {
+                return None;
+            }
+            let n = [n[0] / len, n[1] / len, n[2] / len];
+            let distance = -phi(p);
+            if !(0.0..=2.0).contains(&distance) {
+                return None;
+            }
+            let node = lattice.node_strain(x, y, z);
+            let rho = 1.0 + node.drho;
+            let wall = [0, 1, 2].map(|a| p[a] + distance * n[a]);
+            let (a1, a2) = (INNER[0], INNER[1]);
+            let near = strain_at(lattice, [0, 1, 2].map(|a| wall[a] - a1 * n[a]));
+            let far = strain_at(lattice, [0, 1, 2].map(|a| wall[a] - a2 * n[a]));
+            let strain = match (near, far) {
+                (Some((_, s1)), Some((_, s2))) => {
+                    let (t1, t2) = (tangential_strain(&s1, n), tangential_strain(&s2, n));
+                    [0, 1, 2].map(|k| t1[k] + a1 / (a2 - a1) * (t1[k] - t2[k]))
+                }
+                _ => tangential_strain(&node.strain_rate, n),
+            };
+            Some(WallShear {
+                node: [x, y, z],
+                wall_point: [
+                    p[0] + distance * n[0],
+                    p[1] + distance * n[1],
+                    p[2] + distance * n[2],
+                ],
+                normal: n,
+                shear_stress: strain.map(|s| -2.0 * rho * nu * s),
+            })
+        })
+        .collect()
 }
 
 /// The viscous shear stress on both sides of an immersed surface: at each point X with unit
@@ -181,13 +181,14 @@ pub fn surface_shear_stress<P: Population>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::with_threads;
     use crate::{Collision, Domain, Macroscopic};
 
     /// The wall shear stress of steady Poiseuille flow in a pipe off the lattice (axis along z,
     /// periodic): exactly τ_w = G R/2, along the axis, everywhere on the wall. The RMS relative
     /// error over the wall points, measured 0.37 % / 0.22 % at R = 6.3 / 12.6 (the boundary
     /// nodes' own values are 12.5 % / 6.0 % off: first order, and Π^neq at a bounce-back node is
-    /// not the flow's), is held to twice that, and it falls.
+    /// not the flow's), is held to twice that, and it falls. The same on one thread and two.
     #[test]
     fn pipe_wall_shear_stress_is_g_r_over_2() {
         let error = |radius: f64| {
@@ -211,8 +212,9 @@ mod tests {
                 l.step();
             }
             let exact = g * radius / 2.0;
-            let shear = wall_shear_stress(&l, phi);
+            let shear = with_threads(2, || wall_shear_stress(&l, phi));
             assert!(!shear.is_empty());
+            assert_eq!(shear, with_threads(1, || wall_shear_stress(&l, phi)));
             let mut e2 = 0.0;
             for w in &shear {
                 assert!(w.shear_stress[0].abs() < 0.05 * exact, "{w:?}");

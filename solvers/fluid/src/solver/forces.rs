@@ -2,8 +2,15 @@
 //! hydrodynamic force on walls by momentum exchange, and the strain rate from the
 //! non-equilibrium stress (wall shear stress, the LES closure's input).
 
+use rayon::prelude::*;
+
 use super::{BOUNDARY, Lattice, Population, SOLID, moments, relaxation_time};
 use crate::lattice::{C, CS2, OPPOSITE, Q, W};
+
+/// Nodes per partial sum of `Lattice::wall_force`. A constant, not a share of the threads, so
+/// that the order of the additions, hence the result's bits, does not depend on the thread
+/// count; large enough that a chunk's work outweighs its scheduling.
+const WALL_FORCE_CHUNK: usize = 4096;
 
 /// The strain-rate tensor S = ½(∇u + ∇uᵀ) at a node (lattice units, per time step) in the order
 /// xx, yy, zz, xy, xz, yz, with the density and velocity it came with.
@@ -112,43 +119,62 @@ impl<P: Population> Lattice<P> {
     /// c_ī [f*_ī(x) + f_i(x)]. `on` gets the solid-side lattice point x − c_i (it may lie
     /// outside the box, for a non-periodic face). Call between steps: it reads the state the
     /// next step streams.
-    pub fn wall_force(&self, on: impl Fn([i64; 3]) -> bool) -> [f64; 3] {
-        let [nx, ny, nz] = self.domain.dims;
+    ///
+    /// Summed in parallel yet bit-identical at any thread count: a partial sum over each block
+    /// of `WALL_FORCE_CHUNK` (4096) consecutive nodes, in node order, and the partial sums added
+    /// in block order.
+    pub fn wall_force(&self, on: impl Fn([i64; 3]) -> bool + Sync) -> [f64; 3] {
+        let n = self.domain.len();
+        let partial: Vec<[f64; 3]> = (0..n.div_ceil(WALL_FORCE_CHUNK))
+            .into_par_iter()
+            .map(|chunk| {
+                let start = chunk * WALL_FORCE_CHUNK;
+                self.wall_force_of(start..(start + WALL_FORCE_CHUNK).min(n), &on)
+            })
+            .collect();
+        partial.iter().fold([0.0; 3], |sum, f| {
+            [sum[0] + f[0], sum[1] + f[1], sum[2] + f[2]]
+        })
+    }
+
+    /// [`Self::wall_force`]'s sum over the nodes `cells`, in order.
+    fn wall_force_of(
+        &self,
+        cells: std::ops::Range<usize>,
+        on: &impl Fn([i64; 3]) -> bool,
+    ) -> [f64; 3] {
+        let [nx, ny, _] = self.domain.dims;
         let mut force = [0.0; 3];
         let mut g = [0.0; Q];
-        for z in 0..nz {
-            for y in 0..ny {
-                for x in 0..nx {
-                    let cell = self.domain.index(x, y, z);
-                    if self.kind[cell] != BOUNDARY {
-                        continue;
-                    }
-                    let link = &self.domain.links[self.domain.boundary[cell] as usize];
-                    let mut gathered = false;
-                    for i in 1..Q {
-                        if link[i] < 0.0 {
-                            continue;
-                        }
-                        let c = C[i];
-                        let solid = [
-                            x as i64 - c[0] as i64,
-                            y as i64 - c[1] as i64,
-                            z as i64 - c[2] as i64,
-                        ];
-                        if !on(solid) {
-                            continue;
-                        }
-                        if !gathered {
-                            self.gather(x, y, z, cell, &mut g);
-                            gathered = true;
-                        }
-                        let o = OPPOSITE[i];
-                        let out = self.f[self.at(o, x, y, z)].to_f64() + W[o];
-                        let back = g[i] + W[i];
-                        for a in 0..3 {
-                            force[a] += C[o][a] as f64 * (out + back);
-                        }
-                    }
+        for cell in cells {
+            if self.kind[cell] != BOUNDARY {
+                continue;
+            }
+            let (x, y, z) = (cell % nx, (cell / nx) % ny, cell / (nx * ny));
+            let link = &self.domain.links[self.domain.boundary[cell] as usize];
+            let mut gathered = false;
+            for i in 1..Q {
+                if link[i] < 0.0 {
+                    continue;
+                }
+                let c = C[i];
+                let solid = [
+                    x as i64 - c[0] as i64,
+                    y as i64 - c[1] as i64,
+                    z as i64 - c[2] as i64,
+                ];
+                if !on(solid) {
+                    continue;
+                }
+                if !gathered {
+                    self.gather(x, y, z, cell, &mut g);
+                    gathered = true;
+                }
+                let o = OPPOSITE[i];
+                let out = self.f[self.at(o, x, y, z)].to_f64() + W[o];
+                let back = g[i] + W[i];
+                for a in 0..3 {
+                    force[a] += C[o][a] as f64 * (out + back);
                 }
             }
         }
@@ -158,6 +184,8 @@ impl<P: Population> Lattice<P> {
 
 #[cfg(test)]
 mod tests {
+    use super::WALL_FORCE_CHUNK;
+    use crate::testing::with_threads;
     use crate::{Collision, Domain, Lattice, Macroscopic};
 
     /// Plane Poiseuille flow between walls at z = −½ and n − ½ driven by g: the drag on both
@@ -192,6 +220,50 @@ mod tests {
             assert!(
                 (s - exact).abs() < 1e-6 * g * h / nu,
                 "z {z}: {s} vs {exact}"
+            );
+        }
+    }
+
+    /// The wall force of a flow past a sphere in a channel, over several chunks of nodes, is
+    /// bit-identical on one thread and on two, and close to the serial node-by-node sum.
+    #[test]
+    fn the_wall_force_does_not_depend_on_the_thread_count() {
+        let dims = [24, 24, 24];
+        let centre = [11.3, 11.7, 11.6];
+        let sphere = move |p: [f64; 3]| {
+            let r2: f64 = (0..3).map(|a| (p[a] - centre[a]).powi(2)).sum();
+            5.2 - r2.sqrt()
+        };
+        let mut l = Lattice::<f64>::new(
+            Domain::from_level_set(dims, [true, true, false], sphere),
+            Collision {
+                tau: 0.7,
+                smagorinsky: 0.0,
+                body_force: [2e-5, 1e-6, 0.0],
+            },
+        );
+        l.initialize(|x, y, z| Macroscopic {
+            drho: 1e-3 * ((x + 2 * y + 3 * z) % 7) as f64,
+            u: [0.01, 0.002 * (z as f64).sin(), 0.0],
+        });
+        for _ in 0..20 {
+            l.step();
+        }
+        assert!(l.domain.len() > 3 * WALL_FORCE_CHUNK);
+        let on_sphere = |s: [i64; 3]| sphere(s.map(|v| v as f64)) >= 0.0;
+        let one = with_threads(1, || l.wall_force(on_sphere));
+        let two = with_threads(2, || l.wall_force(on_sphere));
+        assert_eq!(one.map(f64::to_bits), two.map(f64::to_bits));
+        assert_eq!(
+            with_threads(2, || l.wall_force(|_| true)).map(f64::to_bits),
+            with_threads(1, || l.wall_force(|_| true)).map(f64::to_bits)
+        );
+        let serial = l.wall_force_of(0..l.domain.len(), &on_sphere);
+        assert!(one[0] != 0.0, "{one:?}");
+        for a in 0..3 {
+            assert!(
+                (one[a] - serial[a]).abs() <= 1e-12 * one[0].abs(),
+                "{one:?} vs {serial:?}"
             );
         }
     }
