@@ -207,6 +207,24 @@ fn check_finite(values: &[[f64; 3]], what: &'static str) -> Result<(), IbError> 
     }
 }
 
+/// Checks an array given per marker of a surface of `markers` markers: one value each
+/// ([`IbError::Length`] naming `what`), all finite ([`IbError::NotFinite`] naming `each`).
+fn check_per_marker(
+    values: &[[f64; 3]],
+    markers: usize,
+    what: &'static str,
+    each: &'static str,
+) -> Result<(), IbError> {
+    if values.len() != markers {
+        return Err(IbError::Length {
+            what,
+            expected: markers,
+            got: values.len(),
+        });
+    }
+    check_finite(values, each)
+}
+
 /// The area of each vertex: Σ (adjacent triangles' areas)/3.
 fn vertex_areas(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<f64> {
     let mut areas = vec![0.0; positions.len()];
@@ -459,14 +477,7 @@ impl ImmersedBoundary {
     /// are recomputed from its triangles.
     pub fn set_positions(&mut self, id: SurfaceId, positions: &[[f64; 3]]) -> Result<(), IbError> {
         let s = self.surface_mut(id)?;
-        if positions.len() != s.len() {
-            return Err(IbError::Length {
-                what: "positions",
-                expected: s.len(),
-                got: positions.len(),
-            });
-        }
-        check_finite(positions, "position")?;
+        check_per_marker(positions, s.len(), "positions", "position")?;
         if let Some(t) = &s.triangles {
             let areas = vertex_areas(positions, t);
             check_areas(&areas)?;
@@ -483,14 +494,7 @@ impl ImmersedBoundary {
         velocities: &[[f64; 3]],
     ) -> Result<(), IbError> {
         let s = self.surface_mut(id)?;
-        if velocities.len() != s.len() {
-            return Err(IbError::Length {
-                what: "velocities",
-                expected: s.len(),
-                got: velocities.len(),
-            });
-        }
-        check_finite(velocities, "velocity")?;
+        check_per_marker(velocities, s.len(), "velocities", "velocity")?;
         s.velocities.copy_from_slice(velocities);
         Ok(())
     }
@@ -851,7 +855,7 @@ mod tests {
 
     use crate::domain::Domain;
     use crate::solver::{Collision, Macroscopic};
-    use crate::verification::geodesic_sphere;
+    use crate::testing::with_threads;
 
     fn lattice(dims: [usize; 3], periodic: [bool; 3]) -> Lattice<f64> {
         let mut l = Lattice::new(
@@ -876,14 +880,14 @@ mod tests {
 
     /// A sphere of radius `r` (lattice units) about `centre`, `f`² triangles per icosahedron face.
     fn sphere(r: f64, centre: [f64; 3], f: usize) -> Surface {
-        let mesh = geodesic_sphere(r, centre, f);
+        let mesh = TriMesh::icosphere(r, centre, f);
         Surface::from_triangles(mesh.nodes, mesh.tris).unwrap()
     }
 
     /// The vertex areas of a closed triangulation add up to its area, and move with it.
     #[test]
     fn vertex_areas_add_up_to_the_surface_area() {
-        let mesh = geodesic_sphere(2.0, [5.0, 5.0, 5.0], 5);
+        let mesh = TriMesh::icosphere(2.0, [5.0, 5.0, 5.0], 5);
         let frame = LatticeFrame {
             origin_mm: [1.0, 1.0, 1.0],
             dx_mm: 0.5,
@@ -916,7 +920,7 @@ mod tests {
     /// The surface goes back to mm with its fields in SI units, and writes as a `.vtu`.
     #[test]
     fn a_surface_writes_in_mm_and_si_units() {
-        let mesh = geodesic_sphere(2.0, [5.0, 5.0, 5.0], 3);
+        let mesh = TriMesh::icosphere(2.0, [5.0, 5.0, 5.0], 3);
         let frame = LatticeFrame {
             origin_mm: [1.0, 1.0, 1.0],
             dx_mm: 0.5,
@@ -1091,11 +1095,7 @@ mod tests {
     #[test]
     fn forcing_does_not_depend_on_the_thread_count() {
         let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
+            with_threads(threads, || {
                 let mut l = lattice([20, 20, 20], [true; 3]);
                 let mut ib = ImmersedBoundary::new(forcing(4));
                 let id = ib.add_surface(sphere(6.0, [9.6, 10.1, 10.3], 15));

@@ -44,7 +44,7 @@ use rayon::prelude::*;
 use thiserror::Error;
 
 use crate::domain::Domain;
-use crate::lattice::{C, Q};
+use crate::lattice::Q;
 
 /// Where the lattice lies in the mesh's space: node (x, y, z) is at origin + dx (x, y, z) (mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -280,49 +280,30 @@ fn wall_links(d: &Domain, surface: &Surface, z: usize) -> (Vec<(usize, [f32; Q])
     let mut counts = VoxelizeReport::default();
     for y in 0..ny {
         for x in 0..nx {
-            let cell = d.index(x, y, z);
-            if d.solid[cell] {
-                continue;
-            }
-            let mut link = [-1.0f32; Q];
-            let mut any = false;
-            for (i, c) in C.iter().enumerate().skip(1) {
-                let from = [
-                    x as i64 - c[0] as i64,
-                    y as i64 - c[1] as i64,
-                    z as i64 - c[2] as i64,
-                ];
-                let q = match d.wrap(from) {
-                    None => 0.5,
-                    Some(s) if d.solid[s] => {
-                        let node = [x, y, z].map(|v| v as f64);
-                        let offset = [0, 1, 2].map(|a| node[a] + OFFSET[a]);
-                        let dir = [-c[0] as f64, -c[1] as f64, -c[2] as f64];
-                        let crossing = surface.nearest_crossing(node, dir).or_else(|| {
-                            counts.offset_links += 1;
-                            surface.nearest_crossing(offset, dir)
-                        });
-                        match crossing {
-                            Some(t) => {
-                                counts.wall_links += 1;
-                                if t < Q_MIN {
-                                    counts.clamped_links += 1;
-                                }
-                                t.max(Q_MIN)
-                            }
-                            None => {
-                                counts.fallback_links += 1;
-                                0.5
-                            }
+            let node = [x, y, z].map(|v| v as f64);
+            let link = d.wall_link_fractions([x, y, z], |c| {
+                let offset = [0, 1, 2].map(|a| node[a] + OFFSET[a]);
+                let dir = [-c[0] as f64, -c[1] as f64, -c[2] as f64];
+                let crossing = surface.nearest_crossing(node, dir).or_else(|| {
+                    counts.offset_links += 1;
+                    surface.nearest_crossing(offset, dir)
+                });
+                match crossing {
+                    Some(t) => {
+                        counts.wall_links += 1;
+                        if t < Q_MIN {
+                            counts.clamped_links += 1;
                         }
+                        t.max(Q_MIN)
                     }
-                    Some(_) => continue,
-                };
-                link[i] = q as f32;
-                any = true;
-            }
-            if any {
-                out.push((cell, link));
+                    None => {
+                        counts.fallback_links += 1;
+                        0.5
+                    }
+                }
+            });
+            if let Some(link) = link {
+                out.push((d.index(x, y, z), link));
             }
         }
     }
@@ -515,11 +496,11 @@ impl Surface {
 
 #[cfg(test)]
 mod tests {
-    use std::collections::BTreeMap;
-
     use mefi_mesh::closed_surface_volume;
 
     use super::*;
+    use crate::lattice::C;
+    use crate::testing::with_threads;
     use crate::verification::{OffLatticePipe, poiseuille_in, poiseuille_pipe};
 
     /// The placement of the test lattices in mm (a generic origin and spacing, so that the mm ↔
@@ -549,71 +530,12 @@ mod tests {
         }
     }
 
-    /// The icosahedron subdivided `level` times, its nodes on the sphere of `radius` about
-    /// `centre` (lattice units), triangles outward.
+    /// The icosahedron subdivided `level` times (each triangle into 4: [`TriMesh::icosphere`]
+    /// at frequency 2^level), its nodes on the sphere of `radius` about `centre` (lattice
+    /// units), triangles outward.
     fn icosphere(level: usize, radius: f64, centre: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-        let t = (1.0 + 5f64.sqrt()) / 2.0;
-        let mut nodes: Vec<[f64; 3]> = vec![
-            [-1.0, t, 0.0],
-            [1.0, t, 0.0],
-            [-1.0, -t, 0.0],
-            [1.0, -t, 0.0],
-            [0.0, -1.0, t],
-            [0.0, 1.0, t],
-            [0.0, -1.0, -t],
-            [0.0, 1.0, -t],
-            [t, 0.0, -1.0],
-            [t, 0.0, 1.0],
-            [-t, 0.0, -1.0],
-            [-t, 0.0, 1.0],
-        ];
-        let mut tris: Vec<[u32; 3]> = vec![
-            [0, 11, 5],
-            [0, 5, 1],
-            [0, 1, 7],
-            [0, 7, 10],
-            [0, 10, 11],
-            [1, 5, 9],
-            [5, 11, 4],
-            [11, 10, 2],
-            [10, 7, 6],
-            [7, 1, 8],
-            [3, 9, 4],
-            [3, 4, 2],
-            [3, 2, 6],
-            [3, 6, 8],
-            [3, 8, 9],
-            [4, 9, 5],
-            [2, 4, 11],
-            [6, 2, 10],
-            [8, 6, 7],
-            [9, 8, 1],
-        ];
-        for _ in 0..level {
-            let mut middle = BTreeMap::new();
-            let mut mid = |a: u32, b: u32, nodes: &mut Vec<[f64; 3]>| {
-                *middle.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                    let (p, q) = (nodes[a as usize], nodes[b as usize]);
-                    nodes.push([0, 1, 2].map(|k| 0.5 * (p[k] + q[k])));
-                    (nodes.len() - 1) as u32
-                })
-            };
-            let mut finer = Vec::with_capacity(4 * tris.len());
-            for [a, b, c] in tris {
-                let (ab, bc, ca) = (
-                    mid(a, b, &mut nodes),
-                    mid(b, c, &mut nodes),
-                    mid(c, a, &mut nodes),
-                );
-                finer.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-            }
-            tris = finer;
-        }
-        for p in &mut nodes {
-            let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-            *p = [0, 1, 2].map(|k| centre[k] + radius * p[k] / r);
-        }
-        (nodes, tris)
+        let mesh = TriMesh::icosphere(radius, centre, 1 << level);
+        (mesh.nodes, mesh.tris)
     }
 
     /// A closed cylinder of `radius` about `centre` (the two coordinates across `axis`, lattice
@@ -1243,12 +1165,10 @@ mod tests {
         let (nodes, tris) = icosphere(3, 6.1, [8.37, 7.62, 9.05]);
         let mesh = surface(to_mm(&g, nodes), tris);
         let run = |threads: usize| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| Domain::from_surface(&mesh, &g, [true, false, false], Fluid::Inside))
-                .unwrap()
+            with_threads(threads, || {
+                Domain::from_surface(&mesh, &g, [true, false, false], Fluid::Inside)
+            })
+            .unwrap()
         };
         assert_eq!(run(1), run(2));
     }

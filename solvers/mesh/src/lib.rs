@@ -6,6 +6,7 @@
 mod error;
 #[cfg(test)]
 mod fixtures;
+mod icosphere;
 mod npy;
 mod npy_array;
 mod predicates;
@@ -13,6 +14,7 @@ mod quality;
 mod topology;
 mod types;
 mod vec3;
+pub mod vtk_xml;
 mod vtu;
 
 pub use error::MeshError;
