@@ -3,7 +3,8 @@
 //! run; the bound is the triad bandwidth over the bytes one update moves (19 loads + 19 stores of
 //! a population, 1 byte of node kind). Ends with the time one 0.8-s cardiac cycle of the valve
 //! model would take at dx = 0.5 mm. `cargo bench -p mefi-fluid --bench lbm`
-//! (`MEFI_BENCH_SIZES=32,48,64` to choose the cubes).
+//! (`MEFI_BENCH_SIZES=32,48,64` to choose the cubes; `MEFI_BENCH_STEPS=10` for a fixed number of
+//! timed steps, e.g. to count instructions under callgrind).
 
 use std::time::Instant;
 
@@ -34,14 +35,14 @@ fn triad_gb_per_s(n: usize, repeats: usize) -> f64 {
     24.0 * n as f64 / best / 1e9
 }
 
-fn mlups<P: Population>(n: usize) -> (f64, usize) {
+fn mlups<P: Population>(n: usize, smagorinsky: f64) -> (f64, usize) {
     let domain = Domain::open_box([n, n, n], [true, false, false]);
     let fluid = domain.fluid_count();
     let mut l = Lattice::<P>::new(
         domain,
         Collision {
             tau: 0.51,
-            smagorinsky: 0.17,
+            smagorinsky,
             body_force: [1e-6, 0.0, 0.0],
         },
     );
@@ -49,7 +50,10 @@ fn mlups<P: Population>(n: usize) -> (f64, usize) {
     for _ in 0..3 {
         l.step();
     }
-    let steps = ((2e8 / fluid as f64) as usize).clamp(5, 400);
+    let steps = std::env::var("MEFI_BENCH_STEPS")
+        .ok()
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or_else(|| ((2e8 / fluid as f64) as usize).clamp(5, 400));
     let t = Instant::now();
     for _ in 0..steps {
         l.step();
@@ -63,14 +67,19 @@ fn main() {
         .ok()
         .map(|s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect())
         .unwrap_or_else(|| vec![32, 64, 96]);
+    // The LES closure on (C_s = 0.17, the valve's), or `MEFI_BENCH_CS=0` for laminar flow.
+    let smagorinsky = std::env::var("MEFI_BENCH_CS")
+        .ok()
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or(0.17);
     let threads = rayon::current_num_threads();
     let bandwidth = triad_gb_per_s(1 << 24, 5);
-    println!("triad: {bandwidth:.1} GB/s ({threads} threads)");
+    println!("triad: {bandwidth:.1} GB/s ({threads} threads); C_s = {smagorinsky}");
     let bytes = |b: usize| (19 * 2 * b + 1) as f64;
     let mut best_f32: f64 = 0.0;
     for &n in &sizes {
-        let (m32, fluid) = mlups::<f32>(n);
-        let (m64, _) = mlups::<f64>(n);
+        let (m32, fluid) = mlups::<f32>(n, smagorinsky);
+        let (m64, _) = mlups::<f64>(n, smagorinsky);
         best_f32 = best_f32.max(m32);
         let (b32, b64) = (bandwidth * 1e3 / bytes(4), bandwidth * 1e3 / bytes(8));
         println!(

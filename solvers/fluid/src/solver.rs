@@ -270,8 +270,7 @@ impl<P: Population> Lattice<P> {
         let [nx, ny, nz] = self.domain.dims;
         let mut base = [0; Q];
         for (i, c) in C.iter().enumerate() {
-            let ys = (y as i64 - c[1] as i64).rem_euclid(ny as i64) as usize;
-            let zs = (z as i64 - c[2] as i64).rem_euclid(nz as i64) as usize;
+            let (ys, zs) = (wrap_step(y, c[1], ny), wrap_step(z, c[2], nz));
             base[i] = ((zs * Q + i) * ny + ys) * nx;
         }
         base
@@ -281,15 +280,61 @@ impl<P: Population> Lattice<P> {
     /// in the wrapped box) from its row's bases.
     #[inline(always)]
     fn gather_interior(&self, x: usize, base: &[usize; Q], g: &mut [f64; Q]) {
-        let nx = self.domain.dims[0] as isize;
+        let nx = self.domain.dims[0];
         for i in 0..Q {
-            let mut xs = x as isize - C[i][0] as isize;
-            if xs < 0 {
-                xs += nx;
-            } else if xs >= nx {
-                xs -= nx;
+            g[i] = self.f[base[i] + wrap_step(x, C[i][0], nx)].to_f64();
+        }
+    }
+
+    /// [`Self::gather`] at a boundary node of the row whose [`Self::row_bases`] are `base`: a
+    /// link from a fluid neighbour (q < 0) reads it from the row bases (that neighbour lies
+    /// inside the box, or the link would be a wall's), a wall link is the interpolated
+    /// bounce-back.
+    #[inline(always)]
+    fn gather_boundary(
+        &self,
+        x: usize,
+        y: usize,
+        z: usize,
+        cell: usize,
+        base: &[usize; Q],
+        g: &mut [f64; Q],
+    ) {
+        let d = &self.domain;
+        let [nx, ny, _] = d.dims;
+        let link = &d.links[d.boundary[cell] as usize];
+        // The node's own population of direction 0; direction o is o·n_y·n_x further.
+        let here = self.at(0, x, y, z);
+        for (i, c) in C.iter().enumerate() {
+            let q = link[i] as f64;
+            if q < 0.0 {
+                g[i] = self.f[base[i] + wrap_step(x, c[0], nx)].to_f64();
+                continue;
             }
-            g[i] = self.f[base[i] + xs as usize].to_f64();
+            let o = OPPOSITE[i];
+            let here_o = self.f[here + o * ny * nx].to_f64();
+            g[i] = if q < 0.5 {
+                let ahead = [
+                    x as i64 + c[0] as i64,
+                    y as i64 + c[1] as i64,
+                    z as i64 + c[2] as i64,
+                ];
+                match d.wrap(ahead).filter(|&a| !d.solid[a]) {
+                    Some(a) => {
+                        let (ax, ay, az) = (
+                            a % d.dims[0],
+                            (a / d.dims[0]) % d.dims[1],
+                            a / (d.dims[0] * d.dims[1]),
+                        );
+                        2.0 * q * here_o + (1.0 - 2.0 * q) * self.f[self.at(o, ax, ay, az)].to_f64()
+                    }
+                    // A one-node gap: the half-way rule.
+                    None => here_o,
+                }
+            } else {
+                let here_i = self.f[here + i * ny * nx].to_f64();
+                here_o / (2.0 * q) + (2.0 * q - 1.0) / (2.0 * q) * here_i
+            };
         }
     }
 
@@ -376,7 +421,9 @@ impl<P: Population> Lattice<P> {
     fn update_plane_portable(&self, z: usize, out: &mut [P]) -> f64 {
         let [nx, ny, _] = self.domain.dims;
         let mut g = [0.0; Q];
-        let mut mass = 0.0;
+        // Σ δρ of the plane, per lane (x mod LANES), summed in x order; the lanes at the end.
+        let mut mass = [0.0f64; LANES];
+        let shift: [P::Arith; Q] = std::array::from_fn(|i| P::Arith::of(W[i] * self.mass_shift));
         let mut lanes = [[P::Arith::ZERO; LANES]; Q];
         let mut forces = [[P::Arith::ZERO; LANES]; 3];
         for y in 0..ny {
@@ -386,20 +433,36 @@ impl<P: Population> Lattice<P> {
             while x0 < nx {
                 let n = LANES.min(nx - x0);
                 let kinds = &self.kind[row + x0..row + x0 + n];
-                if n == LANES && x0 >= 1 && x0 + LANES < nx && kinds.iter().all(|&k| k == FLUID) {
+                let interior = n == LANES && kinds.iter().all(|&k| k == FLUID);
+                if interior && x0 >= 1 && x0 + LANES < nx {
                     for i in 0..Q {
-                        let start = (base[i] + x0) as isize - C[i][0] as isize;
-                        let src = &self.f[start as usize..start as usize + LANES];
+                        let start = ((base[i] + x0) as isize - C[i][0] as isize) as usize;
+                        let src: &[P; LANES] = self.f[start..start + LANES].try_into().unwrap();
+                        lanes[i] = src.map(P::to_arith);
+                    }
+                } else if interior {
+                    // A run at an x-face of a periodic row: the upwind nodes wrap.
+                    for i in 0..Q {
                         for l in 0..LANES {
-                            lanes[i][l] = src[l].to_arith();
+                            lanes[i][l] =
+                                self.f[base[i] + wrap_step(x0 + l, C[i][0], nx)].to_arith();
                         }
                     }
                 } else {
                     for l in 0..LANES {
                         let x = x0 + l;
                         match kinds.get(l) {
-                            Some(&FLUID) => self.gather_interior(x, &base, &mut g),
-                            Some(&BOUNDARY | &OPEN) => self.gather(x, y, z, row + x, &mut g),
+                            Some(&FLUID) => {
+                                for i in 0..Q {
+                                    lanes[i][l] =
+                                        self.f[base[i] + wrap_step(x, C[i][0], nx)].to_arith();
+                                }
+                                continue;
+                            }
+                            Some(&BOUNDARY) => {
+                                self.gather_boundary(x, y, z, row + x, &base, &mut g)
+                            }
+                            Some(&OPEN) => self.gather(x, y, z, row + x, &mut g),
                             _ => g = [0.0; Q],
                         }
                         for i in 0..Q {
@@ -407,12 +470,12 @@ impl<P: Population> Lattice<P> {
                         }
                     }
                 }
-                for l in 0..n {
-                    if kinds[l] != SOLID {
-                        for i in 0..Q {
-                            mass += lanes[i][l].f64();
-                            lanes[i][l] += P::Arith::of(W[i] * self.mass_shift);
-                        }
+                // Solid nodes and the lanes past the row's end hold zeros: they add nothing to
+                // the mass, and what they collide to is not stored.
+                for i in 0..Q {
+                    for l in 0..LANES {
+                        mass[l] += lanes[i][l].f64();
+                        lanes[i][l] += shift[i];
                     }
                 }
                 match &self.force_field {
@@ -436,20 +499,29 @@ impl<P: Population> Lattice<P> {
                         );
                     }
                 }
-                for i in 0..Q {
-                    let dst = &mut out[(i * ny + y) * nx + x0..(i * ny + y) * nx + x0 + n];
-                    for l in 0..n {
-                        dst[l] = if kinds[l] == SOLID {
-                            P::default()
-                        } else {
-                            P::from_arith(lanes[i][l])
-                        };
+                if interior {
+                    for i in 0..Q {
+                        let start = (i * ny + y) * nx + x0;
+                        let dst: &mut [P; LANES] =
+                            (&mut out[start..start + LANES]).try_into().unwrap();
+                        *dst = lanes[i].map(P::from_arith);
+                    }
+                } else {
+                    for i in 0..Q {
+                        let dst = &mut out[(i * ny + y) * nx + x0..(i * ny + y) * nx + x0 + n];
+                        for l in 0..n {
+                            dst[l] = if kinds[l] == SOLID {
+                                P::default()
+                            } else {
+                                P::from_arith(lanes[i][l])
+                            };
+                        }
                     }
                 }
                 x0 += LANES;
             }
         }
-        mass
+        mass.iter().sum()
     }
 
     /// Density and velocity at every node (zero in solids), from the pre-collision populations
@@ -489,6 +561,19 @@ impl<P: Population> Lattice<P> {
                 out
             })
             .collect()
+    }
+}
+
+/// The coordinate `x − c` (c ∈ {−1, 0, 1}) wrapped into 0..n.
+#[inline(always)]
+fn wrap_step(x: usize, c: i32, n: usize) -> usize {
+    let xs = x as isize - c as isize;
+    if xs < 0 {
+        (xs + n as isize) as usize
+    } else if xs >= n as isize {
+        (xs - n as isize) as usize
+    } else {
+        xs as usize
     }
 }
 
