@@ -425,7 +425,9 @@ impl<P: Population> Lattice<P> {
         let mut mass = [0.0f64; LANES];
         let shift: [P::Arith; Q] = std::array::from_fn(|i| P::Arith::of(W[i] * self.mass_shift));
         let mut lanes = [[P::Arith::ZERO; LANES]; Q];
-        let mut forces = [[P::Arith::ZERO; LANES]; 3];
+        // The uniform body force in every lane, or the per-node field added to it below.
+        let mut forces = self.collision.body_force.map(|f| [P::Arith::of(f); LANES]);
+        let les = self.collision.smagorinsky > 0.0;
         for y in 0..ny {
             let base = self.row_bases(y, z);
             let row = self.domain.index(0, y, z);
@@ -478,26 +480,19 @@ impl<P: Population> Lattice<P> {
                         lanes[i][l] += shift[i];
                     }
                 }
-                match &self.force_field {
-                    None => collide_lanes::<P::Arith, LANES, false>(
-                        &mut lanes,
-                        &self.collision,
-                        &forces,
-                    ),
-                    Some(field) => {
-                        let b = self.collision.body_force;
-                        for l in 0..n {
-                            let f = field[row + x0 + l];
-                            for a in 0..3 {
-                                forces[a][l] = P::Arith::of(b[a] + f[a]);
-                            }
+                if let Some(field) = &self.force_field {
+                    let b = self.collision.body_force;
+                    for l in 0..n {
+                        let f = field[row + x0 + l];
+                        for a in 0..3 {
+                            forces[a][l] = P::Arith::of(b[a] + f[a]);
                         }
-                        collide_lanes::<P::Arith, LANES, true>(
-                            &mut lanes,
-                            &self.collision,
-                            &forces,
-                        );
                     }
+                }
+                if les {
+                    collide_lanes::<P::Arith, LANES, true>(&mut lanes, &self.collision, &forces);
+                } else {
+                    collide_lanes::<P::Arith, LANES, false>(&mut lanes, &self.collision, &forces);
                 }
                 if interior {
                     for i in 0..Q {
@@ -602,126 +597,6 @@ fn moments(g: &[f64; Q], force: [f64; 3]) -> Macroscopic {
 /// Π's six components in the order xx, yy, zz, xy, xz, yz.
 const PAIRS: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
 
-/// Cells collided together: the lane loops below are written so that the compiler vectorizes
-/// them across cells.
-const LANES: usize = 8;
-
-/// Calls `$f::<I>` for every direction I of the velocity set, so that each call sees c_I as a
-/// constant and the zero and unit components fold away.
-macro_rules! for_each_direction {
-    ($f:ident($($arg:expr),*)) => {
-        $f::<0, L, T>($($arg),*);
-        $f::<1, L, T>($($arg),*);
-        $f::<2, L, T>($($arg),*);
-        $f::<3, L, T>($($arg),*);
-        $f::<4, L, T>($($arg),*);
-        $f::<5, L, T>($($arg),*);
-        $f::<6, L, T>($($arg),*);
-        $f::<7, L, T>($($arg),*);
-        $f::<8, L, T>($($arg),*);
-        $f::<9, L, T>($($arg),*);
-        $f::<10, L, T>($($arg),*);
-        $f::<11, L, T>($($arg),*);
-        $f::<12, L, T>($($arg),*);
-        $f::<13, L, T>($($arg),*);
-        $f::<14, L, T>($($arg),*);
-        $f::<15, L, T>($($arg),*);
-        $f::<16, L, T>($($arg),*);
-        $f::<17, L, T>($($arg),*);
-        $f::<18, L, T>($($arg),*);
-    };
-}
-
-/// The moments of `L` cells: δρ, j and the raw second moment Σ c c g (in [`PAIRS`] order).
-struct LaneMoments<T, const L: usize> {
-    drho: [T; L],
-    j: [[T; L]; 3],
-    p: [[T; L]; 6],
-}
-
-/// Adds direction I's populations to the moments (zero components skipped, not multiplied:
-/// 0·x does not fold away in IEEE arithmetic).
-#[inline(always)]
-fn accumulate<const I: usize, const L: usize, T: Real>(g: &[[T; L]; Q], m: &mut LaneMoments<T, L>) {
-    let c = C[I];
-    for l in 0..L {
-        let v = g[I][l];
-        m.drho[l] += v;
-        for a in 0..3 {
-            if c[a] != 0 {
-                m.j[a][l] += T::of(c[a] as f64) * v;
-            }
-        }
-        for (n, &(a, b)) in PAIRS.iter().enumerate() {
-            if c[a] * c[b] != 0 {
-                m.p[n][l] += T::of((c[a] * c[b]) as f64) * v;
-            }
-        }
-    }
-}
-
-/// What every direction's post-collision population needs, per cell.
-struct LaneState<T, const L: usize> {
-    drho: [T; L],
-    u: [[T; L]; 3],
-    pi: [[T; L]; 6],
-    uu: [T; L],
-    fu: [T; L],
-    /// 1 − ω and 1 − ω/2.
-    keep: [T; L],
-    keep_source: [T; L],
-    /// The uniform force (without a field) and the per-cell force (with one).
-    force: [T; 3],
-    forces: [[T; L]; 3],
-}
-
-/// Direction I's post-collision population:
-/// f*_I = f^eq_I + (1 − ω) w_I [4.5 Q_I:Π^neq − 1.5 c_I·F] + (1 − ω/2) w_I [3(c_I − u)·F + 9 (c_I·u)(c_I·F)].
-/// `FIELD`: the force differs from cell to cell.
-#[inline(always)]
-fn relax<const I: usize, const L: usize, const FIELD: bool, T: Real>(
-    g: &mut [[T; L]; Q],
-    s: &LaneState<T, L>,
-) {
-    let c = C[I];
-    let w = T::of(W[I]);
-    let k = T::of;
-    let mut cf_uniform = T::ZERO;
-    for a in 0..3 {
-        if c[a] != 0 {
-            cf_uniform += k(c[a] as f64) * s.force[a];
-        }
-    }
-    for l in 0..L {
-        let rho = k(1.0) + s.drho[l];
-        let mut cu = T::ZERO;
-        let mut cf = if FIELD { T::ZERO } else { cf_uniform };
-        for a in 0..3 {
-            if c[a] != 0 {
-                cu += k(c[a] as f64) * s.u[a][l];
-                if FIELD {
-                    cf += k(c[a] as f64) * s.forces[a][l];
-                }
-            }
-        }
-        let geq = w * (s.drho[l] + rho * (k(3.0) * cu + k(4.5) * cu * cu - k(1.5) * s.uu[l]));
-        // Q_I : Π^neq with Q_I = c c − c_s² I.
-        let mut qpi = T::ZERO;
-        for (n, &(a, b)) in PAIRS.iter().enumerate() {
-            if a == b {
-                qpi += k((c[a] * c[a]) as f64 - CS2) * s.pi[n][l];
-            } else if c[a] * c[b] != 0 {
-                qpi += k(2.0 * (c[a] * c[b]) as f64) * s.pi[n][l];
-            }
-        }
-        // The first moment of f^neq is Σc f − ρu = −F/2: kept, or the projection would drop a
-        // share (1 − ω)/2 of the force from the momentum.
-        let f1 = w * (k(4.5) * qpi - k(1.5) * cf);
-        let source = w * (k(3.0) * (cf - s.fu[l]) + k(9.0) * cu * cf);
-        g[I][l] = geq + s.keep[l] * f1 + s.keep_source[l] * source;
-    }
-}
-
 /// Smagorinsky's local relaxation time τ_eff = ½[τ₀ + √(τ₀² + 18√2 C_s² |Π̂|/ρ)] from
 /// |Π̂|² = Π̂:Π̂ (Hou et al. 1996); τ₀ without the closure.
 #[inline(always)]
@@ -735,85 +610,121 @@ fn relaxation_time<T: Real>(k: &Collision, norm2: T, rho: T) -> T {
     }
 }
 
-/// Regularized BGK with the Smagorinsky τ and Guo forcing, in place on the shifted populations
-/// of `L` cells (`g[i][lane]`), from their moments: δρ = Σ g_i, j = Σ c_i g_i, and
-/// Π^neq = Σ c_i c_i g_i − c_s² δρ I − ρ u u (the equilibrium's second moment is
-/// ρ c_s² I + ρ u u and Σ w_i c_i c_i = c_s² I); then each direction by [`relax`]. The force is
-/// `k.body_force` when `FIELD` is false, else `forces[a][lane]`.
+/// Cells collided together: the lane loop below is written so that the compiler vectorizes it
+/// across cells.
+const LANES: usize = 8;
+
+/// Regularized BGK with the Smagorinsky τ (`LES`; τ₀ without it) and Guo forcing, in place on
+/// the shifted populations of `L` cells (`g[i][lane]`) under the forces `forces[a][lane]`.
+///
+/// The moments: δρ = Σ g_i, j = Σ c_i g_i, m = ρu = j + F/2 and
+/// Π^neq = Σ c_i c_i g_i − c_s² δρ I − m u (the equilibrium's second moment is ρ c_s² I + ρ u u
+/// and Σ w_i c_i c_i = c_s² I), summed over the opposite pairs (i, ī): g_i + g_ī enters the
+/// even moments, g_i − g_ī the odd.
+///
+/// The post-collision population is
+/// g*_i = g^eq_i + (1 − ω) w_i [4.5 Q_i:Π^neq − 1.5 c_i·F] + (1 − ω/2) w_i [3(c_i − u)·F + 9 (c_i·u)(c_i·F)]
+/// (g^eq_i = w_i [δρ + ρ(3 c_i·u + 4.5 (c_i·u)² − 1.5 u·u)], Q_i = c_i c_i − c_s² I; the first
+/// moment of f^neq is −F/2 and kept, or the projection would drop a share (1 − ω)/2 of the
+/// force from the momentum). Every term is a polynomial of degree two in c_i, so collected it
+/// reads g*_i = w_i (s + c_i·v + c_i c_i : M) with
+/// s = δρ − 1.5 m·u − 1.5 (1 − ω) tr Π^neq − 3 (1 − ω/2) F·u,
+/// v = 3ρu + [3(1 − ω/2) − 1.5(1 − ω)] F = 3 (j + F),
+/// M = 4.5 [m u + (1 − ω) Π^neq + (1 − ω/2)(uF + Fu)],
+/// evaluated per opposite pair as an even part w_i (s + c_i c_i : M) and an odd part w_i c_i·v.
 #[inline(always)]
-fn collide_lanes<T: Real, const L: usize, const FIELD: bool>(
+fn collide_lanes<T: Real, const L: usize, const LES: bool>(
     g: &mut [[T; L]; Q],
     k: &Collision,
     forces: &[[T; L]; 3],
 ) {
     let c = T::of;
-    let zero = T::ZERO;
-    let mut m = LaneMoments {
-        drho: [zero; L],
-        j: [[zero; L]; 3],
-        p: [[zero; L]; 6],
-    };
-    for_each_direction!(accumulate(g, &mut m));
-    let body = k.body_force.map(T::of);
-    let mut s = LaneState {
-        drho: m.drho,
-        u: [[zero; L]; 3],
-        pi: [[zero; L]; 6],
-        uu: [zero; L],
-        fu: [zero; L],
-        keep: [zero; L],
-        keep_source: [zero; L],
-        force: body,
-        forces: *forces,
-    };
+    let tau0 = c(k.tau);
+    let omega0 = c(1.0) / tau0;
+    let les = c(18.0 * std::f64::consts::SQRT_2 * k.smagorinsky * k.smagorinsky);
+    let (w0, w1, w2) = (c(W[0]), c(W[1]), c(W[7]));
     for l in 0..L {
-        let rho = c(1.0) + m.drho[l];
-        let force = if FIELD {
-            [forces[0][l], forces[1][l], forces[2][l]]
+        let f: [T; Q] = std::array::from_fn(|i| g[i][l]);
+        let [fx, fy, fz] = [forces[0][l], forces[1][l], forces[2][l]];
+        // Opposite pairs: even (sum) and odd (difference) parts, in the order of [`C`].
+        let (ex, ox) = (f[1] + f[2], f[1] - f[2]);
+        let (ey, oy) = (f[3] + f[4], f[3] - f[4]);
+        let (ez, oz) = (f[5] + f[6], f[5] - f[6]);
+        let (e_xy, o_xy) = (f[7] + f[8], f[7] - f[8]);
+        let (e_xmy, o_xmy) = (f[9] + f[10], f[9] - f[10]);
+        let (e_xz, o_xz) = (f[11] + f[12], f[11] - f[12]);
+        let (e_xmz, o_xmz) = (f[13] + f[14], f[13] - f[14]);
+        let (e_yz, o_yz) = (f[15] + f[16], f[15] - f[16]);
+        let (e_ymz, o_ymz) = (f[17] + f[18], f[17] - f[18]);
+        let (exy, exz, eyz) = (e_xy + e_xmy, e_xz + e_xmz, e_yz + e_ymz);
+        let drho = f[0] + (ex + ey + ez) + (exy + exz + eyz);
+        let jx = ox + (o_xy + o_xmy) + (o_xz + o_xmz);
+        let jy = oy + (o_xy - o_xmy) + (o_yz + o_ymz);
+        let jz = oz + (o_xz - o_xmz) + (o_yz - o_ymz);
+        let rho = c(1.0) + drho;
+        let inv_rho = c(1.0) / rho;
+        let (mx, my, mz) = (jx + c(0.5) * fx, jy + c(0.5) * fy, jz + c(0.5) * fz);
+        let (ux, uy, uz) = (mx * inv_rho, my * inv_rho, mz * inv_rho);
+        let iso = c(CS2) * drho;
+        let pxx = ex + exy + exz - iso - mx * ux;
+        let pyy = ey + exy + eyz - iso - my * uy;
+        let pzz = ez + exz + eyz - iso - mz * uz;
+        let pxy = e_xy - e_xmy - mx * uy;
+        let pxz = e_xz - e_xmz - mx * uz;
+        let pyz = e_yz - e_ymz - my * uz;
+        let omega = if LES {
+            // Smagorinsky's τ_eff = ½[τ₀ + √(τ₀² + 18√2 C_s² |Π̂|/ρ)], Π̂ = Π^neq + ½(uF + Fu)
+            // (Hou et al. 1996).
+            let (hxx, hyy, hzz) = (pxx + ux * fx, pyy + uy * fy, pzz + uz * fz);
+            let hxy = pxy + c(0.5) * (ux * fy + fx * uy);
+            let hxz = pxz + c(0.5) * (ux * fz + fx * uz);
+            let hyz = pyz + c(0.5) * (uy * fz + fy * uz);
+            let norm2 =
+                hxx * hxx + hyy * hyy + hzz * hzz + c(2.0) * (hxy * hxy + hxz * hxz + hyz * hyz);
+            let tau = c(0.5) * (tau0 + (tau0 * tau0 + les * norm2.sqrt() * inv_rho).sqrt());
+            c(1.0) / tau
         } else {
-            body
+            omega0
         };
-        for a in 0..3 {
-            s.u[a][l] = (m.j[a][l] + c(0.5) * force[a]) / rho;
-        }
-        for (n, &(a, b)) in PAIRS.iter().enumerate() {
-            let iso = if a == b { c(CS2) * m.drho[l] } else { zero };
-            s.pi[n][l] = m.p[n][l] - iso - rho * s.u[a][l] * s.u[b][l];
-        }
-        let tau = if k.smagorinsky > 0.0 {
-            let mut norm2 = zero;
-            for (n, &(a, b)) in PAIRS.iter().enumerate() {
-                let corrected = s.pi[n][l] + c(0.5) * (s.u[a][l] * force[b] + force[a] * s.u[b][l]);
-                norm2 += c(if a == b { 1.0 } else { 2.0 }) * corrected * corrected;
-            }
-            relaxation_time(k, norm2, rho)
-        } else {
-            c(k.tau)
+        let keep = c(1.0) - omega;
+        let keep_source = c(1.0) - c(0.5) * omega;
+        let s = drho
+            - c(1.5) * (mx * ux + my * uy + mz * uz)
+            - c(1.5) * keep * (pxx + pyy + pzz)
+            - c(3.0) * keep_source * (fx * ux + fy * uy + fz * uz);
+        let (vx, vy, vz) = (c(3.0) * (jx + fx), c(3.0) * (jy + fy), c(3.0) * (jz + fz));
+        let two_source = c(2.0) * keep_source;
+        let mxx = c(4.5) * (mx * ux + keep * pxx + two_source * ux * fx);
+        let myy = c(4.5) * (my * uy + keep * pyy + two_source * uy * fy);
+        let mzz = c(4.5) * (mz * uz + keep * pzz + two_source * uz * fz);
+        // The off-diagonal entries twice, as c_i c_i : M counts them.
+        let nxy = c(9.0) * (mx * uy + keep * pxy + keep_source * (ux * fy + uy * fx));
+        let nxz = c(9.0) * (mx * uz + keep * pxz + keep_source * (ux * fz + uz * fx));
+        let nyz = c(9.0) * (my * uz + keep * pyz + keep_source * (uy * fz + uz * fy));
+        let (ax, ay, az) = (s + mxx, s + myy, s + mzz);
+        let mut out = [T::ZERO; Q];
+        out[0] = w0 * s;
+        out[1] = w1 * (ax + vx);
+        out[2] = w1 * (ax - vx);
+        out[3] = w1 * (ay + vy);
+        out[4] = w1 * (ay - vy);
+        out[5] = w1 * (az + vz);
+        out[6] = w1 * (az - vz);
+        let (bxy, bxz, byz) = (ax + myy, ax + mzz, ay + mzz);
+        let pair = |out: &mut [T; Q], i: usize, even: T, odd: T| {
+            out[i] = w2 * (even + odd);
+            out[i + 1] = w2 * (even - odd);
         };
-        let omega = c(1.0) / tau;
-        s.keep[l] = c(1.0) - omega;
-        s.keep_source[l] = c(1.0) - c(0.5) * omega;
-        s.uu[l] = s.u[0][l] * s.u[0][l] + s.u[1][l] * s.u[1][l] + s.u[2][l] * s.u[2][l];
-        s.fu[l] = force[0] * s.u[0][l] + force[1] * s.u[1][l] + force[2] * s.u[2][l];
+        pair(&mut out, 7, bxy + nxy, vx + vy);
+        pair(&mut out, 9, bxy - nxy, vx - vy);
+        pair(&mut out, 11, bxz + nxz, vx + vz);
+        pair(&mut out, 13, bxz - nxz, vx - vz);
+        pair(&mut out, 15, byz + nyz, vy + vz);
+        pair(&mut out, 17, byz - nyz, vy - vz);
+        for i in 0..Q {
+            g[i][l] = out[i];
+        }
     }
-    if FIELD {
-        for_each_direction!(relax_field(g, &s));
-    } else {
-        for_each_direction!(relax_uniform(g, &s));
-    }
-}
-
-#[inline(always)]
-fn relax_uniform<const I: usize, const L: usize, T: Real>(
-    g: &mut [[T; L]; Q],
-    s: &LaneState<T, L>,
-) {
-    relax::<I, L, false, T>(g, s)
-}
-
-#[inline(always)]
-fn relax_field<const I: usize, const L: usize, T: Real>(g: &mut [[T; L]; Q], s: &LaneState<T, L>) {
-    relax::<I, L, true, T>(g, s)
 }
 
 #[cfg(test)]
@@ -887,6 +798,82 @@ mod tests {
         assert!(fine.abs() < 2.5e-3, "{coarse} {fine}");
         let order = (coarse / fine).abs().log2();
         assert!((order - 2.0).abs() < 0.2, "order {order}: {coarse} {fine}");
+    }
+
+    /// The collision as written in the papers, direction by direction (f64): the moments, the
+    /// Smagorinsky τ_eff, and g*_i = g^eq_i + (1 − ω) w_i [4.5 Q_i:Π^neq − 1.5 c_i·F]
+    /// + (1 − ω/2) w_i [3(c_i − u)·F + 9 (c_i·u)(c_i·F)].
+    fn collide_reference(g: &[f64; Q], k: &Collision, force: [f64; 3]) -> [f64; Q] {
+        let drho: f64 = g.iter().sum();
+        let rho = 1.0 + drho;
+        let mut u = [0.0; 3];
+        for a in 0..3 {
+            u[a] = ((0..Q).map(|i| C[i][a] as f64 * g[i]).sum::<f64>() + 0.5 * force[a]) / rho;
+        }
+        let mut pi = [[0.0; 3]; 3];
+        let mut norm2 = 0.0;
+        for a in 0..3 {
+            for b in 0..3 {
+                let raw: f64 = (0..Q).map(|i| (C[i][a] * C[i][b]) as f64 * g[i]).sum();
+                let iso = if a == b { CS2 * drho } else { 0.0 };
+                pi[a][b] = raw - iso - rho * u[a] * u[b];
+                let hat = pi[a][b] + 0.5 * (u[a] * force[b] + force[a] * u[b]);
+                norm2 += hat * hat;
+            }
+        }
+        let omega = 1.0 / relaxation_time(k, norm2, rho);
+        let fu: f64 = (0..3).map(|a| force[a] * u[a]).sum();
+        std::array::from_fn(|i| {
+            let c = C[i].map(|c| c as f64);
+            let cu: f64 = (0..3).map(|a| c[a] * u[a]).sum();
+            let cf: f64 = (0..3).map(|a| c[a] * force[a]).sum();
+            let mut qpi = 0.0;
+            for a in 0..3 {
+                for b in 0..3 {
+                    let delta = if a == b { CS2 } else { 0.0 };
+                    qpi += (c[a] * c[b] - delta) * pi[a][b];
+                }
+            }
+            let f1 = W[i] * (4.5 * qpi - 1.5 * cf);
+            let source = W[i] * (3.0 * (cf - fu) + 9.0 * cu * cf);
+            equilibrium_shifted(i, drho, u) + (1.0 - omega) * f1 + (1.0 - 0.5 * omega) * source
+        })
+    }
+
+    /// The collected kernel ([`collide_lanes`]: even and odd parts per opposite pair) is the
+    /// direction-by-direction collision to round-off, with and without the LES closure.
+    #[test]
+    fn the_collected_collision_is_the_direction_by_direction_one() {
+        let force = [2e-4, -1e-4, 3e-5];
+        for smagorinsky in [0.0, 0.17] {
+            let k = Collision {
+                tau: 0.53,
+                smagorinsky,
+                body_force: force,
+            };
+            // A node off equilibrium: the equilibrium at δρ, u plus a disturbance in every
+            // direction.
+            let u = [0.04, -0.03, 0.02];
+            let g: [f64; Q] = std::array::from_fn(|i| {
+                equilibrium_shifted(i, 0.01, u) + 1e-3 * W[i] * ((i * 7 % 5) as f64 - 2.0)
+            });
+            let expected = collide_reference(&g, &k, force);
+            let mut lanes: [[f64; 1]; Q] = std::array::from_fn(|i| [g[i]]);
+            let forces = force.map(|f| [f]);
+            if smagorinsky > 0.0 {
+                collide_lanes::<f64, 1, true>(&mut lanes, &k, &forces);
+            } else {
+                collide_lanes::<f64, 1, false>(&mut lanes, &k, &forces);
+            }
+            for i in 0..Q {
+                assert!(
+                    (lanes[i][0] - expected[i]).abs() < 1e-15,
+                    "C_s {smagorinsky}, direction {i}: {} against {}",
+                    lanes[i][0],
+                    expected[i]
+                );
+            }
+        }
     }
 
     /// The AVX2 build of the plane update and the portable one give the same bits, on a domain
