@@ -59,6 +59,10 @@ pub trait Population: Copy + Send + Sync + Default + 'static {
     fn from_f64(x: f64) -> Self;
     fn to_arith(self) -> Self::Arith;
     fn from_arith(x: Self::Arith) -> Self;
+    /// A run of `L` populations as the collision's lanes (a plain copy, one vector load and
+    /// store where the types agree).
+    fn to_arith_lanes<const L: usize>(src: &[Self; L]) -> [Self::Arith; L];
+    fn from_arith_lanes<const L: usize>(x: &[Self::Arith; L]) -> [Self; L];
 }
 
 impl Population for f32 {
@@ -71,6 +75,14 @@ impl Population for f32 {
     #[inline(always)]
     fn from_arith(x: f32) -> Self {
         x
+    }
+    #[inline(always)]
+    fn to_arith_lanes<const L: usize>(src: &[f32; L]) -> [f32; L] {
+        *src
+    }
+    #[inline(always)]
+    fn from_arith_lanes<const L: usize>(x: &[f32; L]) -> [f32; L] {
+        *x
     }
     #[inline]
     fn to_f64(self) -> f64 {
@@ -92,6 +104,14 @@ impl Population for f64 {
     #[inline(always)]
     fn from_arith(x: f64) -> Self {
         x
+    }
+    #[inline(always)]
+    fn to_arith_lanes<const L: usize>(src: &[f64; L]) -> [f64; L] {
+        *src
+    }
+    #[inline(always)]
+    fn from_arith_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
+        *x
     }
     #[inline]
     fn to_f64(self) -> f64 {
@@ -428,26 +448,37 @@ impl<P: Population> Lattice<P> {
         // The uniform body force in every lane, or the per-node field added to it below.
         let mut forces = self.collision.body_force.map(|f| [P::Arith::of(f); LANES]);
         let les = self.collision.smagorinsky > 0.0;
+        let mut next = self.row_bases(0, z);
         for y in 0..ny {
-            let base = self.row_bases(y, z);
+            let base = next;
+            if y + 1 < ny {
+                // The next row's 19 input and 19 output lines, a row ahead: the hardware
+                // prefetchers lose track of this many streams once a plane outgrows the caches.
+                next = self.row_bases(y + 1, z);
+                for i in 0..Q {
+                    prefetch(&self.f[next[i]..next[i] + nx]);
+                    prefetch(&out[(i * ny + y + 1) * nx..(i * ny + y + 2) * nx]);
+                }
+            }
             let row = self.domain.index(0, y, z);
             let mut x0 = 0;
             while x0 < nx {
                 let n = LANES.min(nx - x0);
                 let kinds = &self.kind[row + x0..row + x0 + n];
                 let interior = n == LANES && kinds.iter().all(|&k| k == FLUID);
-                if interior && x0 >= 1 && x0 + LANES < nx {
+                if interior {
                     for i in 0..Q {
-                        let start = ((base[i] + x0) as isize - C[i][0] as isize) as usize;
-                        let src: &[P; LANES] = self.f[start..start + LANES].try_into().unwrap();
-                        lanes[i] = src.map(P::to_arith);
-                    }
-                } else if interior {
-                    // A run at an x-face of a periodic row: the upwind nodes wrap.
-                    for i in 0..Q {
-                        for l in 0..LANES {
-                            lanes[i][l] =
-                                self.f[base[i] + wrap_step(x0 + l, C[i][0], nx)].to_arith();
+                        let start = x0 as isize - C[i][0] as isize;
+                        if start >= 0 && start as usize + LANES <= nx {
+                            let start = base[i] + start as usize;
+                            let src: &[P; LANES] = self.f[start..start + LANES].try_into().unwrap();
+                            lanes[i] = P::to_arith_lanes(src);
+                        } else {
+                            // A run at an x-face of a periodic row: the upwind nodes wrap.
+                            for l in 0..LANES {
+                                lanes[i][l] =
+                                    self.f[base[i] + wrap_step(x0 + l, C[i][0], nx)].to_arith();
+                            }
                         }
                     }
                 } else {
@@ -499,17 +530,18 @@ impl<P: Population> Lattice<P> {
                         let start = (i * ny + y) * nx + x0;
                         let dst: &mut [P; LANES] =
                             (&mut out[start..start + LANES]).try_into().unwrap();
-                        *dst = lanes[i].map(P::from_arith);
+                        *dst = P::from_arith_lanes(&lanes[i]);
                     }
                 } else {
                     for i in 0..Q {
                         let dst = &mut out[(i * ny + y) * nx + x0..(i * ny + y) * nx + x0 + n];
                         for l in 0..n {
-                            dst[l] = if kinds[l] == SOLID {
-                                P::default()
-                            } else {
-                                P::from_arith(lanes[i][l])
-                            };
+                            dst[l] = P::from_arith(lanes[i][l]);
+                        }
+                        for l in 0..n {
+                            if kinds[l] == SOLID {
+                                dst[l] = P::default();
+                            }
                         }
                     }
                 }
@@ -557,6 +589,25 @@ impl<P: Population> Lattice<P> {
             })
             .collect()
     }
+}
+
+/// Asks for the cache lines of `s` ahead of their use; results do not depend on it.
+#[inline(always)]
+fn prefetch<T>(s: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let range = s.as_ptr_range();
+        let mut p = range.start as *const i8;
+        while p < range.end as *const i8 {
+            // SAFETY: a prefetch neither faults nor changes memory (and `p` lies in `s`).
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p);
+            }
+            p = p.wrapping_add(64);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = s;
 }
 
 /// The coordinate `x − c` (c ∈ {−1, 0, 1}) wrapped into 0..n.
