@@ -927,39 +927,52 @@ mod tests {
         }
     }
 
-    /// The AVX2 build of the plane update and the portable one give the same bits, on a domain
-    /// with curved walls, a body force and the LES closure on.
+    /// The AVX2 build of the plane update and the portable one give the same bits, with a body
+    /// force and the LES closure on: on a domain with curved walls, and on a channel periodic
+    /// along x (35 nodes: interior runs, runs that wrap at the x-faces, a partial one) with a
+    /// force field.
     #[test]
     fn the_avx2_and_portable_updates_agree_bit_for_bit() {
-        let domain = Domain::from_level_set([21, 13, 5], [true, false, true], |p| {
+        let curved = Domain::from_level_set([21, 13, 5], [true, false, true], |p| {
             ((p[1] - 6.2).powi(2) + 0.3 * (p[0] - 10.0).powi(2)).sqrt() - 5.1
         });
-        let mut l = Lattice::<f32>::new(
-            domain,
-            Collision {
-                tau: 0.52,
-                smagorinsky: 0.17,
-                body_force: [2e-5, 0.0, 1e-5],
-            },
-        );
-        l.initialize(|x, y, z| Macroscopic {
-            drho: 0.001 * ((x + y + z) % 3) as f64,
-            u: [0.02, 0.01 * (y as f64).sin(), 0.0],
-        });
-        for _ in 0..5 {
-            l.step();
-        }
-        let [nx, ny, nz] = l.domain.dims;
-        for z in 0..nz {
-            let mut a = vec![0.0f32; Q * nx * ny];
-            let mut b = a.clone();
-            let ma = l.update_plane(z, &mut a);
-            let mb = l.update_plane_portable(z, &mut b);
-            assert_eq!(ma.to_bits(), mb.to_bits());
-            assert!(
-                a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
-                "plane {z}"
+        let channel = Domain::open_box([35, 6, 5], [true, false, false]);
+        for (domain, field) in [(curved, false), (channel, true)] {
+            let mut l = Lattice::<f32>::new(
+                domain,
+                Collision {
+                    tau: 0.52,
+                    smagorinsky: 0.17,
+                    body_force: [2e-5, 0.0, 1e-5],
+                },
             );
+            l.initialize(|x, y, z| Macroscopic {
+                drho: 0.001 * ((x + y + z) % 3) as f64,
+                u: [0.02, 0.01 * (y as f64).sin(), 0.0],
+            });
+            if field {
+                let n = l.domain.len();
+                l.set_force_field(Some(
+                    (0..n)
+                        .map(|c| [1e-5 * (c % 7) as f64, -3e-6, 0.0])
+                        .collect(),
+                ));
+            }
+            for _ in 0..5 {
+                l.step();
+            }
+            let [nx, ny, nz] = l.domain.dims;
+            for z in 0..nz {
+                let mut a = vec![0.0f32; Q * nx * ny];
+                let mut b = a.clone();
+                let mb = l.update_plane_portable(z, &mut b);
+                let ma = l.update_plane(z, &mut a);
+                assert_eq!(ma.to_bits(), mb.to_bits(), "the mass of plane {z}");
+                assert!(
+                    a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                    "plane {z}"
+                );
+            }
         }
     }
 
