@@ -141,6 +141,8 @@ const SOLID: u8 = 2;
 /// A node of an open (velocity or pressure) boundary: its populations are rebuilt each step by
 /// non-equilibrium extrapolation from its inward neighbour.
 const OPEN: u8 = 3;
+/// [`Lattice::halfway`] of a node with a wall link at q ≠ ½ (or a solid node).
+const NOT_HALFWAY: u32 = u32::MAX;
 
 /// Density and velocity of one node (lattice units; ρ = 1 + `drho`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -154,6 +156,10 @@ pub struct Lattice<P: Population> {
     pub domain: Domain,
     pub collision: Collision,
     kind: Vec<u8>,
+    /// Per node, the links (bit i for direction i) of a wall at q = ½ when every wall link of
+    /// the node is such (0 for a node without wall links), else [`NOT_HALFWAY`]: a run of such
+    /// nodes is gathered as whole lanes, the half-way bounce-back f_i(x) = f*_ī(x) a blend.
+    halfway: Vec<u32>,
     f: Vec<P>,
     scratch: Vec<P>,
     time_step: u64,
@@ -185,10 +191,31 @@ impl<P: Population> Lattice<P> {
                 }
             })
             .collect();
+        let halfway = (0..n)
+            .map(|c| {
+                if domain.solid[c] {
+                    NOT_HALFWAY
+                } else if domain.boundary[c] == u32::MAX {
+                    0
+                } else {
+                    let link = &domain.links[domain.boundary[c] as usize];
+                    let mut mask = 0;
+                    for (i, &q) in link.iter().enumerate() {
+                        if q == 0.5 {
+                            mask |= 1 << i;
+                        } else if q >= 0.0 {
+                            return NOT_HALFWAY;
+                        }
+                    }
+                    mask
+                }
+            })
+            .collect();
         Lattice {
             domain,
             collision,
             kind,
+            halfway,
             f: vec![P::default(); n * Q],
             scratch: vec![P::default(); n * Q],
             time_step: 0,
@@ -333,7 +360,10 @@ impl<P: Population> Lattice<P> {
             }
             let o = OPPOSITE[i];
             let here_o = self.f[here + o * ny * nx].to_f64();
-            g[i] = if q < 0.5 {
+            g[i] = if q == 0.5 {
+                // The half-way bounce-back (a plane wall at a non-periodic face).
+                here_o
+            } else if q < 0.5 {
                 let ahead = [
                     x as i64 + c[0] as i64,
                     y as i64 + c[1] as i64,
@@ -414,9 +444,10 @@ impl<P: Population> Lattice<P> {
     }
 
     /// Updates plane `z` into `out`; returns the plane's Σ δρ after streaming, before the mass
-    /// shift. Each row goes in runs of [`LANES`] nodes collided together: a run of interior
-    /// nodes away from the x-faces is gathered contiguously, any other run node by node (walls,
-    /// wrap); solid nodes are written as zero.
+    /// shift. Each row goes in runs of [`LANES`] nodes collided together: a run of fluid nodes
+    /// and of boundary nodes with half-way walls only is gathered as whole lanes per direction
+    /// (wrapping at a periodic row's x-faces), any other run node by node (curved walls, open
+    /// boundaries, solids); solid nodes are written as zero.
     fn update_plane(&self, z: usize, out: &mut [P]) -> f64 {
         #[cfg(target_arch = "x86_64")]
         {
@@ -465,7 +496,11 @@ impl<P: Population> Lattice<P> {
             while x0 < nx {
                 let n = LANES.min(nx - x0);
                 let kinds = &self.kind[row + x0..row + x0 + n];
-                let interior = n == LANES && kinds.iter().all(|&k| k == FLUID);
+                let walls = &self.halfway[row + x0..row + x0 + n];
+                // Fluid nodes, or boundary nodes whose walls are all half-way.
+                let interior = n == LANES
+                    && kinds.iter().all(|&k| k == FLUID || k == BOUNDARY)
+                    && walls.iter().all(|&m| m != NOT_HALFWAY);
                 if interior {
                     for i in 0..Q {
                         let start = x0 as isize - C[i][0] as isize;
@@ -478,6 +513,20 @@ impl<P: Population> Lattice<P> {
                             for l in 0..LANES {
                                 lanes[i][l] =
                                     self.f[base[i] + wrap_step(x0 + l, C[i][0], nx)].to_arith();
+                            }
+                        }
+                    }
+                    if walls.iter().any(|&m| m != 0) {
+                        // The half-way bounce-back: a wall link takes the node's own f*_ī.
+                        let here = self.at(0, x0, y, z);
+                        for i in 1..Q {
+                            let start = here + OPPOSITE[i] * ny * nx;
+                            let src: &[P; LANES] = self.f[start..start + LANES].try_into().unwrap();
+                            let bounced = P::to_arith_lanes(src);
+                            for l in 0..LANES {
+                                if walls[l] >> i & 1 != 0 {
+                                    lanes[i][l] = bounced[l];
+                                }
                             }
                         }
                     }
@@ -974,6 +1023,34 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Runs of fluid and half-way boundary nodes gathered as whole lanes give the bits of the
+    /// node-by-node gathering (Bouzidi's rule at q = ½), on a channel with walls at four faces.
+    #[test]
+    fn half_way_runs_agree_with_the_node_by_node_gathering() {
+        let run = |lanes: bool| {
+            let mut l = Lattice::<f32>::new(
+                Domain::open_box([19, 7, 6], [true, false, false]),
+                Collision {
+                    tau: 0.55,
+                    smagorinsky: 0.17,
+                    body_force: [3e-5, 0.0, 0.0],
+                },
+            );
+            if !lanes {
+                l.halfway.fill(NOT_HALFWAY);
+            }
+            l.initialize(|x, y, z| Macroscopic {
+                drho: 0.001 * ((x + 2 * y + z) % 3) as f64,
+                u: [0.02, 0.005 * (x as f64).sin(), 0.0],
+            });
+            for _ in 0..10 {
+                l.step();
+            }
+            l.f.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(run(true), run(false));
     }
 
     /// f32 and f64 storage, one and two threads: the f64 run is bit-identical across thread
