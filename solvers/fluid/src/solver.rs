@@ -30,10 +30,15 @@
 //! plane's 19 arrays are one contiguous block (planes update in parallel without sharing) and
 //! each direction streams contiguously along x. Two buffers (read the old, write the new); the
 //! collision computes in the storage's precision ([`Real`]: f32 storage collides in f32, 8
-//! AVX2 lanes wide, with no conversions), the boundary nodes' gathering and all moments read
-//! out ([`Lattice::macroscopic`]) in f64. Per fluid-node update: 19 loads and 19 stores of `P` plus the node's
-//! 1-byte kind: 153 B in f32, 305 B in f64 (a write-allocate cache adds the 19 stores again).
-//! No reductions in the update: results are bit-identical at any thread count.
+//! AVX2 lanes wide, with no conversions), collected per opposite pair (one scalar, vector and
+//! tensor per node: see `collide_lanes`). Fluid nodes and boundary nodes whose walls are all
+//! half-way (plane walls at the box's faces) are gathered as whole lanes; the nodes at curved
+//! walls and open boundaries are gathered node by node in f64, as are all moments read out
+//! ([`Lattice::macroscopic`]). Per fluid-node update: 19 loads and 19 stores of `P` plus the
+//! node's 1-byte kind: 153 B in f32, 305 B in f64 (a write-allocate cache adds the 19 stores
+//! again); the next row's lines are prefetched a row ahead. No reductions in the update but
+//! the per-plane mass, summed in a fixed order: results are bit-identical at any thread count,
+//! and the AVX2 path's to the portable one's (no fused multiply-add).
 
 mod forces;
 mod open;
@@ -59,6 +64,10 @@ pub trait Population: Copy + Send + Sync + Default + 'static {
     fn from_f64(x: f64) -> Self;
     fn to_arith(self) -> Self::Arith;
     fn from_arith(x: Self::Arith) -> Self;
+    /// A run of `L` populations as the collision's lanes (a plain copy, one vector load and
+    /// store where the types agree).
+    fn to_arith_lanes<const L: usize>(src: &[Self; L]) -> [Self::Arith; L];
+    fn from_arith_lanes<const L: usize>(x: &[Self::Arith; L]) -> [Self; L];
 }
 
 impl Population for f32 {
@@ -71,6 +80,14 @@ impl Population for f32 {
     #[inline(always)]
     fn from_arith(x: f32) -> Self {
         x
+    }
+    #[inline(always)]
+    fn to_arith_lanes<const L: usize>(src: &[f32; L]) -> [f32; L] {
+        *src
+    }
+    #[inline(always)]
+    fn from_arith_lanes<const L: usize>(x: &[f32; L]) -> [f32; L] {
+        *x
     }
     #[inline]
     fn to_f64(self) -> f64 {
@@ -92,6 +109,14 @@ impl Population for f64 {
     #[inline(always)]
     fn from_arith(x: f64) -> Self {
         x
+    }
+    #[inline(always)]
+    fn to_arith_lanes<const L: usize>(src: &[f64; L]) -> [f64; L] {
+        *src
+    }
+    #[inline(always)]
+    fn from_arith_lanes<const L: usize>(x: &[f64; L]) -> [f64; L] {
+        *x
     }
     #[inline]
     fn to_f64(self) -> f64 {
@@ -121,6 +146,8 @@ const SOLID: u8 = 2;
 /// A node of an open (velocity or pressure) boundary: its populations are rebuilt each step by
 /// non-equilibrium extrapolation from its inward neighbour.
 const OPEN: u8 = 3;
+/// [`Lattice::halfway`] of a node with a wall link at q ≠ ½ (or a solid node).
+const NOT_HALFWAY: u32 = u32::MAX;
 
 /// Density and velocity of one node (lattice units; ρ = 1 + `drho`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -134,6 +161,10 @@ pub struct Lattice<P: Population> {
     pub domain: Domain,
     pub collision: Collision,
     kind: Vec<u8>,
+    /// Per node, the links (bit i for direction i) of a wall at q = ½ when every wall link of
+    /// the node is such (0 for a node without wall links), else [`NOT_HALFWAY`]: a run of such
+    /// nodes is gathered as whole lanes, the half-way bounce-back f_i(x) = f*_ī(x) a blend.
+    halfway: Vec<u32>,
     f: Vec<P>,
     scratch: Vec<P>,
     time_step: u64,
@@ -165,10 +196,31 @@ impl<P: Population> Lattice<P> {
                 }
             })
             .collect();
+        let halfway = (0..n)
+            .map(|c| {
+                if domain.solid[c] {
+                    NOT_HALFWAY
+                } else if domain.boundary[c] == u32::MAX {
+                    0
+                } else {
+                    let link = &domain.links[domain.boundary[c] as usize];
+                    let mut mask = 0;
+                    for (i, &q) in link.iter().enumerate() {
+                        if q == 0.5 {
+                            mask |= 1 << i;
+                        } else if q >= 0.0 {
+                            return NOT_HALFWAY;
+                        }
+                    }
+                    mask
+                }
+            })
+            .collect();
         Lattice {
             domain,
             collision,
             kind,
+            halfway,
             f: vec![P::default(); n * Q],
             scratch: vec![P::default(); n * Q],
             time_step: 0,
@@ -270,8 +322,7 @@ impl<P: Population> Lattice<P> {
         let [nx, ny, nz] = self.domain.dims;
         let mut base = [0; Q];
         for (i, c) in C.iter().enumerate() {
-            let ys = (y as i64 - c[1] as i64).rem_euclid(ny as i64) as usize;
-            let zs = (z as i64 - c[2] as i64).rem_euclid(nz as i64) as usize;
+            let (ys, zs) = (wrap_step(y, c[1], ny), wrap_step(z, c[2], nz));
             base[i] = ((zs * Q + i) * ny + ys) * nx;
         }
         base
@@ -281,15 +332,64 @@ impl<P: Population> Lattice<P> {
     /// in the wrapped box) from its row's bases.
     #[inline(always)]
     fn gather_interior(&self, x: usize, base: &[usize; Q], g: &mut [f64; Q]) {
-        let nx = self.domain.dims[0] as isize;
+        let nx = self.domain.dims[0];
         for i in 0..Q {
-            let mut xs = x as isize - C[i][0] as isize;
-            if xs < 0 {
-                xs += nx;
-            } else if xs >= nx {
-                xs -= nx;
+            g[i] = self.f[base[i] + wrap_step(x, C[i][0], nx)].to_f64();
+        }
+    }
+
+    /// [`Self::gather`] at a boundary node of the row whose [`Self::row_bases`] are `base`: a
+    /// link from a fluid neighbour (q < 0) reads it from the row bases (that neighbour lies
+    /// inside the box, or the link would be a wall's), a wall link is the interpolated
+    /// bounce-back.
+    #[inline(always)]
+    fn gather_boundary(
+        &self,
+        x: usize,
+        y: usize,
+        z: usize,
+        cell: usize,
+        base: &[usize; Q],
+        g: &mut [f64; Q],
+    ) {
+        let d = &self.domain;
+        let [nx, ny, _] = d.dims;
+        let link = &d.links[d.boundary[cell] as usize];
+        // The node's own population of direction 0; direction o is o·n_y·n_x further.
+        let here = self.at(0, x, y, z);
+        for (i, c) in C.iter().enumerate() {
+            let q = link[i] as f64;
+            if q < 0.0 {
+                g[i] = self.f[base[i] + wrap_step(x, c[0], nx)].to_f64();
+                continue;
             }
-            g[i] = self.f[base[i] + xs as usize].to_f64();
+            let o = OPPOSITE[i];
+            let here_o = self.f[here + o * ny * nx].to_f64();
+            g[i] = if q == 0.5 {
+                // The half-way bounce-back (a plane wall at a non-periodic face).
+                here_o
+            } else if q < 0.5 {
+                let ahead = [
+                    x as i64 + c[0] as i64,
+                    y as i64 + c[1] as i64,
+                    z as i64 + c[2] as i64,
+                ];
+                match d.wrap(ahead).filter(|&a| !d.solid[a]) {
+                    Some(a) => {
+                        let (ax, ay, az) = (
+                            a % d.dims[0],
+                            (a / d.dims[0]) % d.dims[1],
+                            a / (d.dims[0] * d.dims[1]),
+                        );
+                        2.0 * q * here_o + (1.0 - 2.0 * q) * self.f[self.at(o, ax, ay, az)].to_f64()
+                    }
+                    // A one-node gap: the half-way rule.
+                    None => here_o,
+                }
+            } else {
+                let here_i = self.f[here + i * ny * nx].to_f64();
+                here_o / (2.0 * q) + (2.0 * q - 1.0) / (2.0 * q) * here_i
+            };
         }
     }
 
@@ -349,9 +449,10 @@ impl<P: Population> Lattice<P> {
     }
 
     /// Updates plane `z` into `out`; returns the plane's Σ δρ after streaming, before the mass
-    /// shift. Each row goes in runs of [`LANES`] nodes collided together: a run of interior
-    /// nodes away from the x-faces is gathered contiguously, any other run node by node (walls,
-    /// wrap); solid nodes are written as zero.
+    /// shift. Each row goes in runs of [`LANES`] nodes collided together: a run of fluid nodes
+    /// and of boundary nodes with half-way walls only is gathered as whole lanes per direction
+    /// (wrapping at a periodic row's x-faces), any other run node by node (curved walls, open
+    /// boundaries, solids); solid nodes are written as zero.
     fn update_plane(&self, z: usize, out: &mut [P]) -> f64 {
         #[cfg(target_arch = "x86_64")]
         {
@@ -376,30 +477,79 @@ impl<P: Population> Lattice<P> {
     fn update_plane_portable(&self, z: usize, out: &mut [P]) -> f64 {
         let [nx, ny, _] = self.domain.dims;
         let mut g = [0.0; Q];
-        let mut mass = 0.0;
+        // Σ δρ of the plane, per lane (x mod LANES), summed in x order; the lanes at the end.
+        let mut mass = [0.0f64; LANES];
+        let shift: [P::Arith; Q] = std::array::from_fn(|i| P::Arith::of(W[i] * self.mass_shift));
         let mut lanes = [[P::Arith::ZERO; LANES]; Q];
-        let mut forces = [[P::Arith::ZERO; LANES]; 3];
+        // The uniform body force in every lane, or the per-node field added to it below.
+        let mut forces = self.collision.body_force.map(|f| [P::Arith::of(f); LANES]);
+        let les = self.collision.smagorinsky > 0.0;
+        let mut next = self.row_bases(0, z);
         for y in 0..ny {
-            let base = self.row_bases(y, z);
+            let base = next;
+            if y + 1 < ny {
+                // The next row's 19 input and 19 output lines, a row ahead: the hardware
+                // prefetchers lose track of this many streams once a plane outgrows the caches.
+                next = self.row_bases(y + 1, z);
+                for i in 0..Q {
+                    prefetch(&self.f[next[i]..next[i] + nx]);
+                    prefetch(&out[(i * ny + y + 1) * nx..(i * ny + y + 2) * nx]);
+                }
+            }
             let row = self.domain.index(0, y, z);
             let mut x0 = 0;
             while x0 < nx {
                 let n = LANES.min(nx - x0);
                 let kinds = &self.kind[row + x0..row + x0 + n];
-                if n == LANES && x0 >= 1 && x0 + LANES < nx && kinds.iter().all(|&k| k == FLUID) {
+                let walls = &self.halfway[row + x0..row + x0 + n];
+                // Fluid nodes, or boundary nodes whose walls are all half-way.
+                let interior = n == LANES
+                    && kinds.iter().all(|&k| k == FLUID || k == BOUNDARY)
+                    && walls.iter().all(|&m| m != NOT_HALFWAY);
+                if interior {
                     for i in 0..Q {
-                        let start = (base[i] + x0) as isize - C[i][0] as isize;
-                        let src = &self.f[start as usize..start as usize + LANES];
-                        for l in 0..LANES {
-                            lanes[i][l] = src[l].to_arith();
+                        let start = x0 as isize - C[i][0] as isize;
+                        if start >= 0 && start as usize + LANES <= nx {
+                            let start = base[i] + start as usize;
+                            let src: &[P; LANES] = self.f[start..start + LANES].try_into().unwrap();
+                            lanes[i] = P::to_arith_lanes(src);
+                        } else {
+                            // A run at an x-face of a periodic row: the upwind nodes wrap.
+                            for l in 0..LANES {
+                                lanes[i][l] =
+                                    self.f[base[i] + wrap_step(x0 + l, C[i][0], nx)].to_arith();
+                            }
+                        }
+                    }
+                    if walls.iter().any(|&m| m != 0) {
+                        // The half-way bounce-back: a wall link takes the node's own f*_ī.
+                        let here = self.at(0, x0, y, z);
+                        for i in 1..Q {
+                            let start = here + OPPOSITE[i] * ny * nx;
+                            let src: &[P; LANES] = self.f[start..start + LANES].try_into().unwrap();
+                            let bounced = P::to_arith_lanes(src);
+                            for l in 0..LANES {
+                                if walls[l] >> i & 1 != 0 {
+                                    lanes[i][l] = bounced[l];
+                                }
+                            }
                         }
                     }
                 } else {
                     for l in 0..LANES {
                         let x = x0 + l;
                         match kinds.get(l) {
-                            Some(&FLUID) => self.gather_interior(x, &base, &mut g),
-                            Some(&BOUNDARY | &OPEN) => self.gather(x, y, z, row + x, &mut g),
+                            Some(&FLUID) => {
+                                for i in 0..Q {
+                                    lanes[i][l] =
+                                        self.f[base[i] + wrap_step(x, C[i][0], nx)].to_arith();
+                                }
+                                continue;
+                            }
+                            Some(&BOUNDARY) => {
+                                self.gather_boundary(x, y, z, row + x, &base, &mut g)
+                            }
+                            Some(&OPEN) => self.gather(x, y, z, row + x, &mut g),
                             _ => g = [0.0; Q],
                         }
                         for i in 0..Q {
@@ -407,49 +557,52 @@ impl<P: Population> Lattice<P> {
                         }
                     }
                 }
-                for l in 0..n {
-                    if kinds[l] != SOLID {
-                        for i in 0..Q {
-                            mass += lanes[i][l].f64();
-                            lanes[i][l] += P::Arith::of(W[i] * self.mass_shift);
+                // Solid nodes and the lanes past the row's end hold zeros: they add nothing to
+                // the mass, and what they collide to is not stored.
+                for i in 0..Q {
+                    for l in 0..LANES {
+                        mass[l] += lanes[i][l].f64();
+                        lanes[i][l] += shift[i];
+                    }
+                }
+                if let Some(field) = &self.force_field {
+                    let b = self.collision.body_force;
+                    for l in 0..n {
+                        let f = field[row + x0 + l];
+                        for a in 0..3 {
+                            forces[a][l] = P::Arith::of(b[a] + f[a]);
                         }
                     }
                 }
-                match &self.force_field {
-                    None => collide_lanes::<P::Arith, LANES, false>(
-                        &mut lanes,
-                        &self.collision,
-                        &forces,
-                    ),
-                    Some(field) => {
-                        let b = self.collision.body_force;
+                if les {
+                    collide_lanes::<P::Arith, LANES, true>(&mut lanes, &self.collision, &forces);
+                } else {
+                    collide_lanes::<P::Arith, LANES, false>(&mut lanes, &self.collision, &forces);
+                }
+                if interior {
+                    for i in 0..Q {
+                        let start = (i * ny + y) * nx + x0;
+                        let dst: &mut [P; LANES] =
+                            (&mut out[start..start + LANES]).try_into().unwrap();
+                        *dst = P::from_arith_lanes(&lanes[i]);
+                    }
+                } else {
+                    for i in 0..Q {
+                        let dst = &mut out[(i * ny + y) * nx + x0..(i * ny + y) * nx + x0 + n];
                         for l in 0..n {
-                            let f = field[row + x0 + l];
-                            for a in 0..3 {
-                                forces[a][l] = P::Arith::of(b[a] + f[a]);
+                            dst[l] = P::from_arith(lanes[i][l]);
+                        }
+                        for l in 0..n {
+                            if kinds[l] == SOLID {
+                                dst[l] = P::default();
                             }
                         }
-                        collide_lanes::<P::Arith, LANES, true>(
-                            &mut lanes,
-                            &self.collision,
-                            &forces,
-                        );
-                    }
-                }
-                for i in 0..Q {
-                    let dst = &mut out[(i * ny + y) * nx + x0..(i * ny + y) * nx + x0 + n];
-                    for l in 0..n {
-                        dst[l] = if kinds[l] == SOLID {
-                            P::default()
-                        } else {
-                            P::from_arith(lanes[i][l])
-                        };
                     }
                 }
                 x0 += LANES;
             }
         }
-        mass
+        mass.iter().sum()
     }
 
     /// Density and velocity at every node (zero in solids), from the pre-collision populations
@@ -492,6 +645,38 @@ impl<P: Population> Lattice<P> {
     }
 }
 
+/// Asks for the cache lines of `s` ahead of their use; results do not depend on it.
+#[inline(always)]
+fn prefetch<T>(s: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let range = s.as_ptr_range();
+        let mut p = range.start as *const i8;
+        while p < range.end as *const i8 {
+            // SAFETY: a prefetch neither faults nor changes memory (and `p` lies in `s`).
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p);
+            }
+            p = p.wrapping_add(64);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = s;
+}
+
+/// The coordinate `x − c` (c ∈ {−1, 0, 1}) wrapped into 0..n.
+#[inline(always)]
+fn wrap_step(x: usize, c: i32, n: usize) -> usize {
+    let xs = x as isize - c as isize;
+    if xs < 0 {
+        (xs + n as isize) as usize
+    } else if xs >= n as isize {
+        (xs - n as isize) as usize
+    } else {
+        xs as usize
+    }
+}
+
 /// ρ − 1 and u = (Σ c_i f_i + F/2)/ρ of shifted populations `g`.
 #[inline]
 fn moments(g: &[f64; Q], force: [f64; 3]) -> Macroscopic {
@@ -517,126 +702,6 @@ fn moments(g: &[f64; Q], force: [f64; 3]) -> Macroscopic {
 /// Π's six components in the order xx, yy, zz, xy, xz, yz.
 const PAIRS: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
 
-/// Cells collided together: the lane loops below are written so that the compiler vectorizes
-/// them across cells.
-const LANES: usize = 8;
-
-/// Calls `$f::<I>` for every direction I of the velocity set, so that each call sees c_I as a
-/// constant and the zero and unit components fold away.
-macro_rules! for_each_direction {
-    ($f:ident($($arg:expr),*)) => {
-        $f::<0, L, T>($($arg),*);
-        $f::<1, L, T>($($arg),*);
-        $f::<2, L, T>($($arg),*);
-        $f::<3, L, T>($($arg),*);
-        $f::<4, L, T>($($arg),*);
-        $f::<5, L, T>($($arg),*);
-        $f::<6, L, T>($($arg),*);
-        $f::<7, L, T>($($arg),*);
-        $f::<8, L, T>($($arg),*);
-        $f::<9, L, T>($($arg),*);
-        $f::<10, L, T>($($arg),*);
-        $f::<11, L, T>($($arg),*);
-        $f::<12, L, T>($($arg),*);
-        $f::<13, L, T>($($arg),*);
-        $f::<14, L, T>($($arg),*);
-        $f::<15, L, T>($($arg),*);
-        $f::<16, L, T>($($arg),*);
-        $f::<17, L, T>($($arg),*);
-        $f::<18, L, T>($($arg),*);
-    };
-}
-
-/// The moments of `L` cells: δρ, j and the raw second moment Σ c c g (in [`PAIRS`] order).
-struct LaneMoments<T, const L: usize> {
-    drho: [T; L],
-    j: [[T; L]; 3],
-    p: [[T; L]; 6],
-}
-
-/// Adds direction I's populations to the moments (zero components skipped, not multiplied:
-/// 0·x does not fold away in IEEE arithmetic).
-#[inline(always)]
-fn accumulate<const I: usize, const L: usize, T: Real>(g: &[[T; L]; Q], m: &mut LaneMoments<T, L>) {
-    let c = C[I];
-    for l in 0..L {
-        let v = g[I][l];
-        m.drho[l] += v;
-        for a in 0..3 {
-            if c[a] != 0 {
-                m.j[a][l] += T::of(c[a] as f64) * v;
-            }
-        }
-        for (n, &(a, b)) in PAIRS.iter().enumerate() {
-            if c[a] * c[b] != 0 {
-                m.p[n][l] += T::of((c[a] * c[b]) as f64) * v;
-            }
-        }
-    }
-}
-
-/// What every direction's post-collision population needs, per cell.
-struct LaneState<T, const L: usize> {
-    drho: [T; L],
-    u: [[T; L]; 3],
-    pi: [[T; L]; 6],
-    uu: [T; L],
-    fu: [T; L],
-    /// 1 − ω and 1 − ω/2.
-    keep: [T; L],
-    keep_source: [T; L],
-    /// The uniform force (without a field) and the per-cell force (with one).
-    force: [T; 3],
-    forces: [[T; L]; 3],
-}
-
-/// Direction I's post-collision population:
-/// f*_I = f^eq_I + (1 − ω) w_I [4.5 Q_I:Π^neq − 1.5 c_I·F] + (1 − ω/2) w_I [3(c_I − u)·F + 9 (c_I·u)(c_I·F)].
-/// `FIELD`: the force differs from cell to cell.
-#[inline(always)]
-fn relax<const I: usize, const L: usize, const FIELD: bool, T: Real>(
-    g: &mut [[T; L]; Q],
-    s: &LaneState<T, L>,
-) {
-    let c = C[I];
-    let w = T::of(W[I]);
-    let k = T::of;
-    let mut cf_uniform = T::ZERO;
-    for a in 0..3 {
-        if c[a] != 0 {
-            cf_uniform += k(c[a] as f64) * s.force[a];
-        }
-    }
-    for l in 0..L {
-        let rho = k(1.0) + s.drho[l];
-        let mut cu = T::ZERO;
-        let mut cf = if FIELD { T::ZERO } else { cf_uniform };
-        for a in 0..3 {
-            if c[a] != 0 {
-                cu += k(c[a] as f64) * s.u[a][l];
-                if FIELD {
-                    cf += k(c[a] as f64) * s.forces[a][l];
-                }
-            }
-        }
-        let geq = w * (s.drho[l] + rho * (k(3.0) * cu + k(4.5) * cu * cu - k(1.5) * s.uu[l]));
-        // Q_I : Π^neq with Q_I = c c − c_s² I.
-        let mut qpi = T::ZERO;
-        for (n, &(a, b)) in PAIRS.iter().enumerate() {
-            if a == b {
-                qpi += k((c[a] * c[a]) as f64 - CS2) * s.pi[n][l];
-            } else if c[a] * c[b] != 0 {
-                qpi += k(2.0 * (c[a] * c[b]) as f64) * s.pi[n][l];
-            }
-        }
-        // The first moment of f^neq is Σc f − ρu = −F/2: kept, or the projection would drop a
-        // share (1 − ω)/2 of the force from the momentum.
-        let f1 = w * (k(4.5) * qpi - k(1.5) * cf);
-        let source = w * (k(3.0) * (cf - s.fu[l]) + k(9.0) * cu * cf);
-        g[I][l] = geq + s.keep[l] * f1 + s.keep_source[l] * source;
-    }
-}
-
 /// Smagorinsky's local relaxation time τ_eff = ½[τ₀ + √(τ₀² + 18√2 C_s² |Π̂|/ρ)] from
 /// |Π̂|² = Π̂:Π̂ (Hou et al. 1996); τ₀ without the closure.
 #[inline(always)]
@@ -650,85 +715,121 @@ fn relaxation_time<T: Real>(k: &Collision, norm2: T, rho: T) -> T {
     }
 }
 
-/// Regularized BGK with the Smagorinsky τ and Guo forcing, in place on the shifted populations
-/// of `L` cells (`g[i][lane]`), from their moments: δρ = Σ g_i, j = Σ c_i g_i, and
-/// Π^neq = Σ c_i c_i g_i − c_s² δρ I − ρ u u (the equilibrium's second moment is
-/// ρ c_s² I + ρ u u and Σ w_i c_i c_i = c_s² I); then each direction by [`relax`]. The force is
-/// `k.body_force` when `FIELD` is false, else `forces[a][lane]`.
+/// Cells collided together: the lane loop below is written so that the compiler vectorizes it
+/// across cells.
+const LANES: usize = 8;
+
+/// Regularized BGK with the Smagorinsky τ (`LES`; τ₀ without it) and Guo forcing, in place on
+/// the shifted populations of `L` cells (`g[i][lane]`) under the forces `forces[a][lane]`.
+///
+/// The moments: δρ = Σ g_i, j = Σ c_i g_i, m = ρu = j + F/2 and
+/// Π^neq = Σ c_i c_i g_i − c_s² δρ I − m u (the equilibrium's second moment is ρ c_s² I + ρ u u
+/// and Σ w_i c_i c_i = c_s² I), summed over the opposite pairs (i, ī): g_i + g_ī enters the
+/// even moments, g_i − g_ī the odd.
+///
+/// The post-collision population is
+/// g*_i = g^eq_i + (1 − ω) w_i [4.5 Q_i:Π^neq − 1.5 c_i·F] + (1 − ω/2) w_i [3(c_i − u)·F + 9 (c_i·u)(c_i·F)]
+/// (g^eq_i = w_i [δρ + ρ(3 c_i·u + 4.5 (c_i·u)² − 1.5 u·u)], Q_i = c_i c_i − c_s² I; the first
+/// moment of f^neq is −F/2 and kept, or the projection would drop a share (1 − ω)/2 of the
+/// force from the momentum). Every term is a polynomial of degree two in c_i, so collected it
+/// reads g*_i = w_i (s + c_i·v + c_i c_i : M) with
+/// s = δρ − 1.5 m·u − 1.5 (1 − ω) tr Π^neq − 3 (1 − ω/2) F·u,
+/// v = 3ρu + [3(1 − ω/2) − 1.5(1 − ω)] F = 3 (j + F),
+/// M = 4.5 [m u + (1 − ω) Π^neq + (1 − ω/2)(uF + Fu)],
+/// evaluated per opposite pair as an even part w_i (s + c_i c_i : M) and an odd part w_i c_i·v.
 #[inline(always)]
-fn collide_lanes<T: Real, const L: usize, const FIELD: bool>(
+fn collide_lanes<T: Real, const L: usize, const LES: bool>(
     g: &mut [[T; L]; Q],
     k: &Collision,
     forces: &[[T; L]; 3],
 ) {
     let c = T::of;
-    let zero = T::ZERO;
-    let mut m = LaneMoments {
-        drho: [zero; L],
-        j: [[zero; L]; 3],
-        p: [[zero; L]; 6],
-    };
-    for_each_direction!(accumulate(g, &mut m));
-    let body = k.body_force.map(T::of);
-    let mut s = LaneState {
-        drho: m.drho,
-        u: [[zero; L]; 3],
-        pi: [[zero; L]; 6],
-        uu: [zero; L],
-        fu: [zero; L],
-        keep: [zero; L],
-        keep_source: [zero; L],
-        force: body,
-        forces: *forces,
-    };
+    let tau0 = c(k.tau);
+    let omega0 = c(1.0) / tau0;
+    let les = c(18.0 * std::f64::consts::SQRT_2 * k.smagorinsky * k.smagorinsky);
+    let (w0, w1, w2) = (c(W[0]), c(W[1]), c(W[7]));
     for l in 0..L {
-        let rho = c(1.0) + m.drho[l];
-        let force = if FIELD {
-            [forces[0][l], forces[1][l], forces[2][l]]
+        let f: [T; Q] = std::array::from_fn(|i| g[i][l]);
+        let [fx, fy, fz] = [forces[0][l], forces[1][l], forces[2][l]];
+        // Opposite pairs: even (sum) and odd (difference) parts, in the order of [`C`].
+        let (ex, ox) = (f[1] + f[2], f[1] - f[2]);
+        let (ey, oy) = (f[3] + f[4], f[3] - f[4]);
+        let (ez, oz) = (f[5] + f[6], f[5] - f[6]);
+        let (e_xy, o_xy) = (f[7] + f[8], f[7] - f[8]);
+        let (e_xmy, o_xmy) = (f[9] + f[10], f[9] - f[10]);
+        let (e_xz, o_xz) = (f[11] + f[12], f[11] - f[12]);
+        let (e_xmz, o_xmz) = (f[13] + f[14], f[13] - f[14]);
+        let (e_yz, o_yz) = (f[15] + f[16], f[15] - f[16]);
+        let (e_ymz, o_ymz) = (f[17] + f[18], f[17] - f[18]);
+        let (exy, exz, eyz) = (e_xy + e_xmy, e_xz + e_xmz, e_yz + e_ymz);
+        let drho = f[0] + (ex + ey + ez) + (exy + exz + eyz);
+        let jx = ox + (o_xy + o_xmy) + (o_xz + o_xmz);
+        let jy = oy + (o_xy - o_xmy) + (o_yz + o_ymz);
+        let jz = oz + (o_xz - o_xmz) + (o_yz - o_ymz);
+        let rho = c(1.0) + drho;
+        let inv_rho = c(1.0) / rho;
+        let (mx, my, mz) = (jx + c(0.5) * fx, jy + c(0.5) * fy, jz + c(0.5) * fz);
+        let (ux, uy, uz) = (mx * inv_rho, my * inv_rho, mz * inv_rho);
+        let iso = c(CS2) * drho;
+        let pxx = ex + exy + exz - iso - mx * ux;
+        let pyy = ey + exy + eyz - iso - my * uy;
+        let pzz = ez + exz + eyz - iso - mz * uz;
+        let pxy = e_xy - e_xmy - mx * uy;
+        let pxz = e_xz - e_xmz - mx * uz;
+        let pyz = e_yz - e_ymz - my * uz;
+        let omega = if LES {
+            // Smagorinsky's τ_eff = ½[τ₀ + √(τ₀² + 18√2 C_s² |Π̂|/ρ)], Π̂ = Π^neq + ½(uF + Fu)
+            // (Hou et al. 1996).
+            let (hxx, hyy, hzz) = (pxx + ux * fx, pyy + uy * fy, pzz + uz * fz);
+            let hxy = pxy + c(0.5) * (ux * fy + fx * uy);
+            let hxz = pxz + c(0.5) * (ux * fz + fx * uz);
+            let hyz = pyz + c(0.5) * (uy * fz + fy * uz);
+            let norm2 =
+                hxx * hxx + hyy * hyy + hzz * hzz + c(2.0) * (hxy * hxy + hxz * hxz + hyz * hyz);
+            let tau = c(0.5) * (tau0 + (tau0 * tau0 + les * norm2.sqrt() * inv_rho).sqrt());
+            c(1.0) / tau
         } else {
-            body
+            omega0
         };
-        for a in 0..3 {
-            s.u[a][l] = (m.j[a][l] + c(0.5) * force[a]) / rho;
-        }
-        for (n, &(a, b)) in PAIRS.iter().enumerate() {
-            let iso = if a == b { c(CS2) * m.drho[l] } else { zero };
-            s.pi[n][l] = m.p[n][l] - iso - rho * s.u[a][l] * s.u[b][l];
-        }
-        let tau = if k.smagorinsky > 0.0 {
-            let mut norm2 = zero;
-            for (n, &(a, b)) in PAIRS.iter().enumerate() {
-                let corrected = s.pi[n][l] + c(0.5) * (s.u[a][l] * force[b] + force[a] * s.u[b][l]);
-                norm2 += c(if a == b { 1.0 } else { 2.0 }) * corrected * corrected;
-            }
-            relaxation_time(k, norm2, rho)
-        } else {
-            c(k.tau)
+        let keep = c(1.0) - omega;
+        let keep_source = c(1.0) - c(0.5) * omega;
+        let s = drho
+            - c(1.5) * (mx * ux + my * uy + mz * uz)
+            - c(1.5) * keep * (pxx + pyy + pzz)
+            - c(3.0) * keep_source * (fx * ux + fy * uy + fz * uz);
+        let (vx, vy, vz) = (c(3.0) * (jx + fx), c(3.0) * (jy + fy), c(3.0) * (jz + fz));
+        let two_source = c(2.0) * keep_source;
+        let mxx = c(4.5) * (mx * ux + keep * pxx + two_source * ux * fx);
+        let myy = c(4.5) * (my * uy + keep * pyy + two_source * uy * fy);
+        let mzz = c(4.5) * (mz * uz + keep * pzz + two_source * uz * fz);
+        // The off-diagonal entries twice, as c_i c_i : M counts them.
+        let nxy = c(9.0) * (mx * uy + keep * pxy + keep_source * (ux * fy + uy * fx));
+        let nxz = c(9.0) * (mx * uz + keep * pxz + keep_source * (ux * fz + uz * fx));
+        let nyz = c(9.0) * (my * uz + keep * pyz + keep_source * (uy * fz + uz * fy));
+        let (ax, ay, az) = (s + mxx, s + myy, s + mzz);
+        let mut out = [T::ZERO; Q];
+        out[0] = w0 * s;
+        out[1] = w1 * (ax + vx);
+        out[2] = w1 * (ax - vx);
+        out[3] = w1 * (ay + vy);
+        out[4] = w1 * (ay - vy);
+        out[5] = w1 * (az + vz);
+        out[6] = w1 * (az - vz);
+        let (bxy, bxz, byz) = (ax + myy, ax + mzz, ay + mzz);
+        let pair = |out: &mut [T; Q], i: usize, even: T, odd: T| {
+            out[i] = w2 * (even + odd);
+            out[i + 1] = w2 * (even - odd);
         };
-        let omega = c(1.0) / tau;
-        s.keep[l] = c(1.0) - omega;
-        s.keep_source[l] = c(1.0) - c(0.5) * omega;
-        s.uu[l] = s.u[0][l] * s.u[0][l] + s.u[1][l] * s.u[1][l] + s.u[2][l] * s.u[2][l];
-        s.fu[l] = force[0] * s.u[0][l] + force[1] * s.u[1][l] + force[2] * s.u[2][l];
+        pair(&mut out, 7, bxy + nxy, vx + vy);
+        pair(&mut out, 9, bxy - nxy, vx - vy);
+        pair(&mut out, 11, bxz + nxz, vx + vz);
+        pair(&mut out, 13, bxz - nxz, vx - vz);
+        pair(&mut out, 15, byz + nyz, vy + vz);
+        pair(&mut out, 17, byz - nyz, vy - vz);
+        for i in 0..Q {
+            g[i][l] = out[i];
+        }
     }
-    if FIELD {
-        for_each_direction!(relax_field(g, &s));
-    } else {
-        for_each_direction!(relax_uniform(g, &s));
-    }
-}
-
-#[inline(always)]
-fn relax_uniform<const I: usize, const L: usize, T: Real>(
-    g: &mut [[T; L]; Q],
-    s: &LaneState<T, L>,
-) {
-    relax::<I, L, false, T>(g, s)
-}
-
-#[inline(always)]
-fn relax_field<const I: usize, const L: usize, T: Real>(g: &mut [[T; L]; Q], s: &LaneState<T, L>) {
-    relax::<I, L, true, T>(g, s)
 }
 
 #[cfg(test)]
@@ -805,40 +906,157 @@ mod tests {
         assert!((order - 2.0).abs() < 0.2, "order {order}: {coarse} {fine}");
     }
 
-    /// The AVX2 build of the plane update and the portable one give the same bits, on a domain
-    /// with curved walls, a body force and the LES closure on.
+    /// The collision as written in the papers, direction by direction (f64): the moments, the
+    /// Smagorinsky τ_eff, and g*_i = g^eq_i + (1 − ω) w_i [4.5 Q_i:Π^neq − 1.5 c_i·F]
+    /// + (1 − ω/2) w_i [3(c_i − u)·F + 9 (c_i·u)(c_i·F)].
+    fn collide_reference(g: &[f64; Q], k: &Collision, force: [f64; 3]) -> [f64; Q] {
+        let drho: f64 = g.iter().sum();
+        let rho = 1.0 + drho;
+        let mut u = [0.0; 3];
+        for a in 0..3 {
+            u[a] = ((0..Q).map(|i| C[i][a] as f64 * g[i]).sum::<f64>() + 0.5 * force[a]) / rho;
+        }
+        let mut pi = [[0.0; 3]; 3];
+        let mut norm2 = 0.0;
+        for a in 0..3 {
+            for b in 0..3 {
+                let raw: f64 = (0..Q).map(|i| (C[i][a] * C[i][b]) as f64 * g[i]).sum();
+                let iso = if a == b { CS2 * drho } else { 0.0 };
+                pi[a][b] = raw - iso - rho * u[a] * u[b];
+                let hat = pi[a][b] + 0.5 * (u[a] * force[b] + force[a] * u[b]);
+                norm2 += hat * hat;
+            }
+        }
+        let omega = 1.0 / relaxation_time(k, norm2, rho);
+        let fu: f64 = (0..3).map(|a| force[a] * u[a]).sum();
+        std::array::from_fn(|i| {
+            let c = C[i].map(|c| c as f64);
+            let cu: f64 = (0..3).map(|a| c[a] * u[a]).sum();
+            let cf: f64 = (0..3).map(|a| c[a] * force[a]).sum();
+            let mut qpi = 0.0;
+            for a in 0..3 {
+                for b in 0..3 {
+                    let delta = if a == b { CS2 } else { 0.0 };
+                    qpi += (c[a] * c[b] - delta) * pi[a][b];
+                }
+            }
+            let f1 = W[i] * (4.5 * qpi - 1.5 * cf);
+            let source = W[i] * (3.0 * (cf - fu) + 9.0 * cu * cf);
+            equilibrium_shifted(i, drho, u) + (1.0 - omega) * f1 + (1.0 - 0.5 * omega) * source
+        })
+    }
+
+    /// The collected kernel ([`collide_lanes`]: even and odd parts per opposite pair) is the
+    /// direction-by-direction collision to round-off, with and without the LES closure.
+    #[test]
+    fn the_collected_collision_is_the_direction_by_direction_one() {
+        let force = [2e-4, -1e-4, 3e-5];
+        for smagorinsky in [0.0, 0.17] {
+            let k = Collision {
+                tau: 0.53,
+                smagorinsky,
+                body_force: force,
+            };
+            // A node off equilibrium: the equilibrium at δρ, u plus a disturbance in every
+            // direction.
+            let u = [0.04, -0.03, 0.02];
+            let g: [f64; Q] = std::array::from_fn(|i| {
+                equilibrium_shifted(i, 0.01, u) + 1e-3 * W[i] * ((i * 7 % 5) as f64 - 2.0)
+            });
+            let expected = collide_reference(&g, &k, force);
+            let mut lanes: [[f64; 1]; Q] = std::array::from_fn(|i| [g[i]]);
+            let forces = force.map(|f| [f]);
+            if smagorinsky > 0.0 {
+                collide_lanes::<f64, 1, true>(&mut lanes, &k, &forces);
+            } else {
+                collide_lanes::<f64, 1, false>(&mut lanes, &k, &forces);
+            }
+            for i in 0..Q {
+                assert!(
+                    (lanes[i][0] - expected[i]).abs() < 1e-15,
+                    "C_s {smagorinsky}, direction {i}: {} against {}",
+                    lanes[i][0],
+                    expected[i]
+                );
+            }
+        }
+    }
+
+    /// The AVX2 build of the plane update and the portable one give the same bits, with a body
+    /// force and the LES closure on: on a domain with curved walls, and on a channel periodic
+    /// along x (35 nodes: interior runs, runs that wrap at the x-faces, a partial one) with a
+    /// force field.
     #[test]
     fn the_avx2_and_portable_updates_agree_bit_for_bit() {
-        let domain = Domain::from_level_set([21, 13, 5], [true, false, true], |p| {
+        let curved = Domain::from_level_set([21, 13, 5], [true, false, true], |p| {
             ((p[1] - 6.2).powi(2) + 0.3 * (p[0] - 10.0).powi(2)).sqrt() - 5.1
         });
-        let mut l = Lattice::<f32>::new(
-            domain,
-            Collision {
-                tau: 0.52,
-                smagorinsky: 0.17,
-                body_force: [2e-5, 0.0, 1e-5],
-            },
-        );
-        l.initialize(|x, y, z| Macroscopic {
-            drho: 0.001 * ((x + y + z) % 3) as f64,
-            u: [0.02, 0.01 * (y as f64).sin(), 0.0],
-        });
-        for _ in 0..5 {
-            l.step();
-        }
-        let [nx, ny, nz] = l.domain.dims;
-        for z in 0..nz {
-            let mut a = vec![0.0f32; Q * nx * ny];
-            let mut b = a.clone();
-            let ma = l.update_plane(z, &mut a);
-            let mb = l.update_plane_portable(z, &mut b);
-            assert_eq!(ma.to_bits(), mb.to_bits());
-            assert!(
-                a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
-                "plane {z}"
+        let channel = Domain::open_box([35, 6, 5], [true, false, false]);
+        for (domain, field) in [(curved, false), (channel, true)] {
+            let mut l = Lattice::<f32>::new(
+                domain,
+                Collision {
+                    tau: 0.52,
+                    smagorinsky: 0.17,
+                    body_force: [2e-5, 0.0, 1e-5],
+                },
             );
+            l.initialize(|x, y, z| Macroscopic {
+                drho: 0.001 * ((x + y + z) % 3) as f64,
+                u: [0.02, 0.01 * (y as f64).sin(), 0.0],
+            });
+            if field {
+                let n = l.domain.len();
+                l.set_force_field(Some(
+                    (0..n)
+                        .map(|c| [1e-5 * (c % 7) as f64, -3e-6, 0.0])
+                        .collect(),
+                ));
+            }
+            for _ in 0..5 {
+                l.step();
+            }
+            let [nx, ny, nz] = l.domain.dims;
+            for z in 0..nz {
+                let mut a = vec![0.0f32; Q * nx * ny];
+                let mut b = a.clone();
+                let mb = l.update_plane_portable(z, &mut b);
+                let ma = l.update_plane(z, &mut a);
+                assert_eq!(ma.to_bits(), mb.to_bits(), "the mass of plane {z}");
+                assert!(
+                    a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                    "plane {z}"
+                );
+            }
         }
+    }
+
+    /// Runs of fluid and half-way boundary nodes gathered as whole lanes give the bits of the
+    /// node-by-node gathering (Bouzidi's rule at q = ½), on a channel with walls at four faces.
+    #[test]
+    fn half_way_runs_agree_with_the_node_by_node_gathering() {
+        let run = |lanes: bool| {
+            let mut l = Lattice::<f32>::new(
+                Domain::open_box([19, 7, 6], [true, false, false]),
+                Collision {
+                    tau: 0.55,
+                    smagorinsky: 0.17,
+                    body_force: [3e-5, 0.0, 0.0],
+                },
+            );
+            if !lanes {
+                l.halfway.fill(NOT_HALFWAY);
+            }
+            l.initialize(|x, y, z| Macroscopic {
+                drho: 0.001 * ((x + 2 * y + z) % 3) as f64,
+                u: [0.02, 0.005 * (x as f64).sin(), 0.0],
+            });
+            for _ in 0..10 {
+                l.step();
+            }
+            l.f.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(run(true), run(false));
     }
 
     /// f32 and f64 storage, one and two threads: the f64 run is bit-identical across thread
