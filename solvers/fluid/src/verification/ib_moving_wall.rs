@@ -405,7 +405,7 @@ pub fn sphere_forcing(max_iterations: usize) -> Forcing {
 }
 
 /// The sphere of radius `radius` (dx) translating along x with amplitude R/4 at peak speed
-/// [`SPHERE_SPEED`] in a periodic box 2R + 2A + 16 long and 2R + 12 across, for two cycles.
+/// `SPHERE_SPEED` in a periodic box 2R + 2A + 16 long and 2R + 12 across, for two cycles.
 pub fn ib_translating_sphere(radius: f64, forcing: Forcing) -> Result<LeakageResult, CaseError> {
     let err = |e| CaseError::new(NAME, e);
     let amplitude = radius / 4.0;

@@ -266,7 +266,7 @@ impl Case for PoiseuillePipe {
         let single = poiseuille_pipe::<f32>(fine.radius);
         rows.push(
             Row::new(NAME, format!("l2_error_f32@R={}", fine.radius), "1", fine.l2_error, single.l2_error, 0.05, Criterion::Relative, "the same run with f64 storage", size)
-                .note("f32 storage of the shifted populations (f_i − w_i), f64 arithmetic: within 5 % of the f64 run's error"),
+                .note("f32 storage of the shifted populations (f_i − w_i), f32 arithmetic: within 5 % of the f64 run's error"),
         );
         Ok(rows)
     }
