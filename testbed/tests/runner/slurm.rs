@@ -383,3 +383,62 @@ fn bad_resources_and_slurm_flags_for_the_local_executor_are_refused() {
     );
     assert!(local.executed().is_empty());
 }
+
+#[test]
+fn ctrl_c_cancels_the_head_s_jobs() {
+    if !slurm() {
+        return;
+    }
+    let s = Sandbox::new(SLOW);
+    let head = s
+        .command(&["run", "--executor", "slurm", "--poll-s", "0.2"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start the head");
+    let start = Instant::now();
+    while submissions(s.path())
+        .keys()
+        .filter(|k| k.starts_with("slow/"))
+        .count()
+        < 3
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the slow jobs were not submitted"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // SAFETY: sending a signal to our own child.
+    unsafe {
+        libc::kill(head.id() as i32, libc::SIGINT);
+    }
+    let out = head.wait_with_output().expect("wait for the head");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("cancelled Slurm job(s) "), "{stderr}");
+    let slow_jobs: Vec<u64> = job_ids(&stderr)[1..].to_vec();
+    assert_eq!(slow_jobs.len(), 3, "{stderr}");
+    // scancel is asynchronous: the jobs leave the running and pending states within seconds.
+    let start = Instant::now();
+    loop {
+        let left: Vec<(String, String)> = squeue_mine()
+            .into_iter()
+            .filter(|(id, state)| {
+                slow_jobs.iter().any(|j| j.to_string() == *id)
+                    && (state == "RUNNING" || state == "PENDING")
+            })
+            .collect();
+        if left.is_empty() {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "still queued: {left:?}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert!(
+        s.to_run(&[]).len() >= 6,
+        "the slow instances and their dependents are not built"
+    );
+}
