@@ -346,8 +346,9 @@ impl SlurmExecutor {
             .insert(job.id);
     }
 
-    /// One sbatch for `jobs`: the largest cpus and memory among them, the sum of their time
-    /// limits (they run one after another).
+    /// One sbatch for `jobs`: the largest cpus, memory and time limit among them. A packed
+    /// instance takes seconds, so its limit bounds the group it runs in; the sum of the group's
+    /// limits (32 × 30 min) would exceed many partitions' `MaxTime`.
     fn submit_batch(&mut self, jobs: Vec<Job>) {
         let requests: Vec<Request> = jobs.iter().map(|j| self.request(j)).collect();
         let cpus = requests.iter().map(|r| r.resources.cpus).max().unwrap_or(1);
@@ -359,7 +360,8 @@ impl SlurmExecutor {
         let time_min: u64 = requests
             .iter()
             .map(|r| u64::from(r.resources.time_limit_min))
-            .sum();
+            .max()
+            .unwrap_or(1);
         let partition = requests[0]
             .partition
             .clone()

@@ -295,7 +295,7 @@ stages:
     for field in [
         "NumCPUs=2",
         "MinMemoryNode=300M",
-        "TimeLimit=00:14:00",
+        "TimeLimit=00:07:00",
         "JobName=mefi:src/c1+1",
     ] {
         assert!(packed.contains(field), "{field} in:\n{packed}");
