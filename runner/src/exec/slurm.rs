@@ -589,18 +589,11 @@ impl SlurmExecutor {
         }
         for (slurm_id, reason) in refused {
             let _ = Command::new("scancel").arg(slurm_id.to_string()).output();
-            let job = self.jobs.remove(&slurm_id).expect("listed above");
-            for id in job.members {
-                let t = self.tracked.remove(&id).expect("members are tracked");
-                let _ = std::fs::remove_file(self.submitted_path(&t.key));
-                self.fail(
-                    id,
-                    format!(
-                        "Slurm job {slurm_id} cannot start as requested (pending: {reason}), so it was cancelled: lower the stage's `resources:` or pick another partition"
-                    ),
-                    job.log.clone(),
-                );
-            }
+            self.fail_members(slurm_id, |_| {
+                format!(
+                    "Slurm job {slurm_id} cannot start as requested (pending: {reason}), so it was cancelled: lower the stage's `resources:` or pick another partition"
+                )
+            });
         }
         // Markers are written before the worker exits; look once more before judging.
         self.collect_markers();
@@ -611,23 +604,33 @@ impl SlurmExecutor {
             .map(|(id, _)| *id)
             .collect();
         for slurm_id in lost {
-            let job = self.jobs.remove(&slurm_id).expect("listed above");
-            let state = job.ended.map(|(_, s)| s).unwrap_or_default();
+            let job = &self.jobs[&slurm_id];
+            let state = job
+                .ended
+                .as_ref()
+                .map(|(_, s)| s.to_lowercase())
+                .unwrap_or_default();
             let exit = std::fs::read_to_string(job.batch.join("exit"))
                 .map(|s| format!(", mefi exited with status {}", s.trim()))
                 .unwrap_or_else(|_| ", before mefi finished".into());
-            for id in job.members {
-                let t = self.tracked.remove(&id).expect("members are tracked");
+            self.fail_members(slurm_id, |instance| {
+                format!(
+                    "Slurm job {slurm_id} ended ({state}{exit}) without a result for {instance}"
+                )
+            });
+        }
+    }
+
+    /// Fails the instances of Slurm job `slurm_id` still without a marker, each with
+    /// `why(instance)` and the job's log, and stops following the job.
+    fn fail_members(&mut self, slurm_id: u64, why: impl Fn(&str) -> String) {
+        let Some(job) = self.jobs.remove(&slurm_id) else {
+            return;
+        };
+        for id in job.members {
+            if let Some(t) = self.tracked.remove(&id) {
                 let _ = std::fs::remove_file(self.submitted_path(&t.key));
-                self.fail(
-                    id,
-                    format!(
-                        "Slurm job {slurm_id} ended ({}{exit}) without a result for {}",
-                        state.to_lowercase(),
-                        t.instance
-                    ),
-                    job.log.clone(),
-                );
+                self.fail(id, why(&t.instance), job.log.clone());
             }
         }
     }

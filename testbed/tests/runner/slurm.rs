@@ -209,18 +209,8 @@ stages:
     params: {chunks: 1, chunk_ms: 0}
 ";
 
-#[test]
-fn a_head_killed_mid_run_and_restarted_resubmits_nothing_finished_or_running() {
-    if !slurm() {
-        return;
-    }
-    let s = Sandbox::new(SLOW);
-    let mut head = s
-        .command(&["run", "--executor", "slurm", "--poll-s", "0.2"])
-        .stderr(std::process::Stdio::null())
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .expect("start the head");
+/// Waits (at most a minute) until the head has submitted `SLOW`'s three slow instances.
+fn wait_for_the_slow_jobs(s: &Sandbox) {
     let start = Instant::now();
     while submissions(s.path())
         .keys()
@@ -235,6 +225,21 @@ fn a_head_killed_mid_run_and_restarted_resubmits_nothing_finished_or_running() {
         );
         std::thread::sleep(Duration::from_millis(50));
     }
+}
+
+#[test]
+fn a_head_killed_mid_run_and_restarted_resubmits_nothing_finished_or_running() {
+    if !slurm() {
+        return;
+    }
+    let s = Sandbox::new(SLOW);
+    let mut head = s
+        .command(&["run", "--executor", "slurm", "--poll-s", "0.2"])
+        .stderr(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("start the head");
+    wait_for_the_slow_jobs(&s);
     head.kill().expect("SIGKILL the head");
     let _ = head.wait();
     // The slow jobs go on without their head (3 s each on 2 cores: one still queued or running).
@@ -395,19 +400,7 @@ fn ctrl_c_cancels_the_head_s_jobs() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("start the head");
-    let start = Instant::now();
-    while submissions(s.path())
-        .keys()
-        .filter(|k| k.starts_with("slow/"))
-        .count()
-        < 3
-    {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "the slow jobs were not submitted"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_for_the_slow_jobs(&s);
     // SAFETY: sending a signal to our own child.
     unsafe {
         libc::kill(head.id() as i32, libc::SIGINT);
