@@ -737,6 +737,13 @@ const LANES: usize = 8;
 /// v = 3ρu + [3(1 − ω/2) − 1.5(1 − ω)] F = 3 (j + F),
 /// M = 4.5 [m u + (1 − ω) Π^neq + (1 − ω/2)(uF + Fu)],
 /// evaluated per opposite pair as an even part w_i (s + c_i c_i : M) and an odd part w_i c_i·v.
+///
+/// v is summed in f64 from the pairs' odd parts and rounded once. In f32 the force is small
+/// beside the momentum (a slow pipe: F ≈ 6e-4 j), so rounding j's three partial sums, j + F and
+/// 3(j + F) in turn loses ~5e-5 of F per node and step, which the steady state integrates
+/// over R²/ν steps: the R = 25.4 Poiseuille pipe's f32 error was 9.3 % above f64's with v in
+/// f32, and is 1.3 % with v summed wide (f32 storage's own floor: the whole collision in f64
+/// gives 1.9 %). The other moments may round in f32 without a measurable cost.
 #[inline(always)]
 fn collide_lanes<T: Real, const L: usize, const LES: bool>(
     g: &mut [[T; L]; Q],
@@ -797,7 +804,11 @@ fn collide_lanes<T: Real, const L: usize, const LES: bool>(
             - c(1.5) * (mx * ux + my * uy + mz * uz)
             - c(1.5) * keep * (pxx + pyy + pzz)
             - c(3.0) * keep_source * (fx * ux + fy * uy + fz * uz);
-        let (vx, vy, vz) = (c(3.0) * (jx + fx), c(3.0) * (jy + fy), c(3.0) * (jz + fz));
+        let w = T::f64;
+        let v = |j: f64, force: T| T::of(3.0 * (j + w(force)));
+        let vx = v(w(ox) + (w(o_xy) + w(o_xmy)) + (w(o_xz) + w(o_xmz)), fx);
+        let vy = v(w(oy) + (w(o_xy) - w(o_xmy)) + (w(o_yz) + w(o_ymz)), fy);
+        let vz = v(w(oz) + (w(o_xz) - w(o_xmz)) + (w(o_yz) - w(o_ymz)), fz);
         let two_source = c(2.0) * keep_source;
         let mxx = c(4.5) * (mx * ux + keep * pxx + two_source * ux * fx);
         let myy = c(4.5) * (my * uy + keep * pyy + two_source * uy * fy);
@@ -980,6 +991,55 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// In f32 the collision hands on the momentum j + F with no more rounding than its
+    /// formula needs: over 20 000 nodes of a slow pipe's states (u_z up to 0.02, shear up to
+    /// 1.25e-4, F_z = 1.24e-5: the R = 25.4 Poiseuille case's), the RMS of
+    /// Σ c_z g*_i − (j_z + F_z) against that of the f64 collision's outputs rounded to f32 (the
+    /// storage's floor). Each output rounds twice (a ± v, then × w_i): 4.3× the floor with v
+    /// summed wide; 6.7× with v summed in f32, which put the Poiseuille pipe's f32 error 9.3 %
+    /// above f64's instead of 1.3 %. The bound 5× lies between.
+    #[test]
+    fn the_f32_collision_keeps_the_momentum_to_its_storage_rounding() {
+        let force = 1.24e-5f32;
+        let k = Collision {
+            tau: 0.8,
+            smagorinsky: 0.0,
+            body_force: [0.0, 0.0, force as f64],
+        };
+        let mut seed = 12345u64;
+        let mut uniform = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let momentum_z = |g: &[f64; Q]| (0..Q).map(|i| C[i][2] as f64 * g[i]).sum::<f64>();
+        let (mut kernel2, mut floor2) = (0.0, 0.0);
+        for _ in 0..20_000 {
+            let uz = 0.02 * uniform();
+            let (sxz, syz) = (2.5e-4 * (uniform() - 0.5), 2.5e-4 * (uniform() - 0.5));
+            let drho = 1e-6 * (uniform() - 0.5);
+            let g: [f32; Q] = std::array::from_fn(|i| {
+                let c = C[i];
+                let shear = 9.0 * W[i] * ((c[0] * c[2]) as f64 * sxz + (c[1] * c[2]) as f64 * syz);
+                (equilibrium_shifted(i, drho, [0.0, 0.0, uz]) + shear) as f32
+            });
+            let exact = momentum_z(&g.map(f64::from)) + force as f64;
+            let mut single: [[f32; 1]; Q] = std::array::from_fn(|i| [g[i]]);
+            collide_lanes::<f32, 1, false>(&mut single, &k, &[[0.0], [0.0], [force]]);
+            let mut double: [[f64; 1]; Q] = std::array::from_fn(|i| [g[i] as f64]);
+            collide_lanes::<f64, 1, false>(&mut double, &k, &[[0.0], [0.0], [force as f64]]);
+            kernel2 += (momentum_z(&single.map(|x| x[0] as f64)) - exact).powi(2);
+            floor2 += (momentum_z(&double.map(|x| x[0] as f32 as f64)) - exact).powi(2);
+        }
+        let ratio = (kernel2 / floor2).sqrt();
+        assert!(
+            ratio < 5.0,
+            "momentum rounding {ratio:.3}× the f32 storage's (RMS {:.2e} F)",
+            (kernel2 / 20_000.0).sqrt() / force as f64
+        );
     }
 
     /// The AVX2 build of the plane update and the portable one give the same bits, with a body
