@@ -40,13 +40,14 @@
 //! 1996 intervals' midpoints at D/dx = 30), and 3D-1Z, steady flow at Re = 20 past the circular
 //! cylinder (c_D converging at second order, +3.8 % at D/dx = 10; Δp −1.2 %).
 //!
-//! Not yet (issue 9): the f32 cost on Poiseuille flow back within 5 % of the discretisation
-//! error (the pair-collected collision of 418ce6d raised it from +2.1 % to +9.3 % at R = 25.4;
-//! f64 unchanged; `mefi validate poiseuille` fails that row), an immersed-boundary kernel
-//! renormalized near walls (markers within 2 dx
-//! of a solid node are refused), a structure coupled two-way through the IB, and 3D-1Z's c_D
-//! within the issue's 2 % at a resolution `mefi validate` runs (about D/dx = 20: 8× the nodes of
-//! the D/dx = 10 run).
+//! The single-precision cost: f32 storage's L2 error on the R = 25.4 Poiseuille pipe is 1.3 %
+//! above f64's (the row allows 5 % of the discretisation error); the collision sums its
+//! momentum term in f64 for it (see `solver`'s `collide_lanes`).
+//!
+//! Not yet: an immersed-boundary kernel renormalized near walls (markers within 2 dx of a solid
+//! node are refused), a structure coupled two-way through the IB, and 3D-1Z's c_D within the
+//! issue's 2 % on a single grid that `mefi validate` runs (about D/dx = 20: 8× the nodes of the
+//! D/dx = 10 run; the row judges the grid-converged value).
 
 // Direction and tensor indices address several arrays at once (c_i, w_i, f_i; Π_ab): index loops
 // read as the formulas do.

@@ -29,16 +29,17 @@
 //! shifting"), in `P` = f32 or f64, plane by plane: index ((z·19 + i)·n_y + y)·n_x + x, so a
 //! plane's 19 arrays are one contiguous block (planes update in parallel without sharing) and
 //! each direction streams contiguously along x. Two buffers (read the old, write the new); the
-//! collision computes in the storage's precision ([`Real`]: f32 storage collides in f32, 8
-//! AVX2 lanes wide, with no conversions), collected per opposite pair (one scalar, vector and
-//! tensor per node: see `collide_lanes`). Fluid nodes and boundary nodes whose walls are all
-//! half-way (plane walls at the box's faces) are gathered as whole lanes; the nodes at curved
-//! walls and open boundaries are gathered node by node in f64, as are all moments read out
-//! ([`Lattice::macroscopic`]). Per fluid-node update: 19 loads and 19 stores of `P` plus the
-//! node's 1-byte kind: 153 B in f32, 305 B in f64 (a write-allocate cache adds the 19 stores
-//! again); the next row's lines are prefetched a row ahead. No reductions in the update but
-//! the per-plane mass, summed in a fixed order: results are bit-identical at any thread count,
-//! and the AVX2 path's to the portable one's (no fused multiply-add).
+//! collision computes in the storage's precision ([`Real`]: f32 storage collides in f32, 8 AVX2
+//! lanes wide, but for the momentum term v = 3(j + F), summed in f64), collected per opposite
+//! pair (one scalar, vector and tensor per node: see `collide_lanes`). Fluid nodes and boundary
+//! nodes whose walls are all half-way (plane walls at the box's faces) are gathered as whole
+//! lanes; the nodes at curved walls and open boundaries are gathered node by node in f64, as
+//! are all moments read out ([`Lattice::macroscopic`]). Per fluid-node update: 19 loads and 19
+//! stores of `P` plus the node's 1-byte kind: 153 B in f32, 305 B in f64 (a write-allocate
+//! cache adds the 19 stores again); the next row's lines are prefetched a row ahead. No
+//! reductions in the update but the per-plane mass, summed in a fixed order: results are
+//! bit-identical at any thread count, and the AVX2 path's to the portable one's (no fused
+//! multiply-add).
 
 mod forces;
 mod open;
