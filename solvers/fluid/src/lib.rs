@@ -13,7 +13,8 @@
 //!   moved per node), the open boundaries (velocity inlet, pressure outlet: non-equilibrium
 //!   extrapolation), the per-node force field, the wall force by momentum exchange and the
 //!   strain rate;
-//! - [`shear`]: the wall shear stress on voxelized walls and on both sides of an immersed
+//! - [`shear`]: the wall shear stress on the lattice's walls (a level set, or voxelized from a
+//!   mesh: [`voxelize::SurfaceDistance`] finds the wall points) and on both sides of an immersed
 //!   surface;
 //! - [`windkessel`]: the three-element Windkessel on a pressure outlet, coupled each step;
 //! - [`output`]: the vorticity, and VTK image files (`.vti`) of a lattice's velocity, pressure
@@ -30,7 +31,8 @@
 //! and of the round shapes they approximate (to the sagitta), and Poiseuille flow in a pipe
 //! voxelized from a triangulated cylinder against the level-set pipe; the velocity inlet and
 //! pressure outlet on plane Poiseuille flow (second order); the Windkessel outlet against the
-//! 0-D model alone; the wall shear stress of pipe flow against G R/2; the wall force against the
+//! 0-D model alone; the wall shear stress of pipe flow against G R/2, on the level-set wall and
+//! on a wall voxelized from a triangulated cylinder; the wall force against the
 //! body force it balances;
 //! the immersed boundary on IB-driven Couette flow and Stokes' second problem (first order, as
 //! a diffuse interface is) and by the leakage through a translating closed sphere (under 0.1 %

@@ -1,5 +1,6 @@
-//! Wall shear stress from the non-equilibrium stress: on voxelized walls at their boundary
-//! nodes, and on both sides of an immersed surface.
+//! Wall shear stress from the non-equilibrium stress: on the walls of the lattice at their
+//! boundary nodes (walls given as a level set, or voxelized from a triangle surface), and on
+//! both sides of an immersed surface.
 //!
 //! The viscous traction on a surface of unit normal n is σ·n with σ = 2ρν S
 //! ([`crate::NodeStrain`]: S from Π^neq, Krüger, Varnik & Raabe 2009, PRE 79:046704); its
@@ -18,6 +19,7 @@
 use rayon::prelude::*;
 
 use crate::solver::{Lattice, Population};
+use crate::voxelize::SurfaceDistance;
 
 /// The wall shear stress at one wall point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,6 +100,52 @@ pub fn wall_shear_stress<P: Population>(
     lattice: &Lattice<P>,
     phi: impl Fn([f64; 3]) -> f64 + Sync,
 ) -> Vec<WallShear> {
+    wall_shear_stress_at(lattice, |p| {
+        let h = 1e-4;
+        let mut n = [0.0; 3];
+        for a in 0..3 {
+            let (mut plus, mut minus) = (p, p);
+            plus[a] += h;
+            minus[a] -= h;
+            n[a] = (phi(plus) - phi(minus)) / (2.0 * h);
+        }
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        if len.is_nan() || len <= 0.0 {
+            return None;
+        }
+        let n = n.map(|v| v / len);
+        let distance = -phi(p);
+        (0.0..=2.0)
+            .contains(&distance)
+            .then(|| ([0, 1, 2].map(|a| p[a] + distance * n[a]), n))
+    })
+}
+
+/// [`wall_shear_stress`] for walls voxelized from a triangle surface
+/// ([`crate::Domain::from_surface`]), `surface` the same mesh on the same grid: the wall point
+/// x_w is the surface's point nearest to the boundary node x_b, and n = (x_w − x_b)/|x_w − x_b|
+/// (into the wall: the node is on the fluid side, whichever side of the surface that is).
+/// Nodes on the surface itself (|x_w − x_b| < 1e-9 cells) and links that leave the box through
+/// a non-periodic face with no surface within reach are skipped.
+pub fn mesh_wall_shear_stress<P: Population>(
+    lattice: &Lattice<P>,
+    surface: &SurfaceDistance,
+) -> Vec<WallShear> {
+    wall_shear_stress_at(lattice, |p| {
+        let wall = surface.nearest(p)?;
+        let d = [0, 1, 2].map(|a| wall[a] - p[a]);
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        (len >= 1e-9).then(|| (wall, d.map(|v| v / len)))
+    })
+}
+
+/// The wall shear stress at every fluid node with a wall link for which `wall` gives the wall
+/// point x_w and the unit normal n into the wall: τ_w at x_w extrapolated linearly from
+/// x_w − 2n and x_w − 3n, or the node's own where one of those points' cells touches a solid.
+fn wall_shear_stress_at<P: Population>(
+    lattice: &Lattice<P>,
+    wall: impl Fn([f64; 3]) -> Option<([f64; 3], [f64; 3])> + Sync,
+) -> Vec<WallShear> {
     let d = &lattice.domain;
     let nu = viscosity(lattice);
     let [nx, ny, _] = d.dims;
@@ -109,26 +157,9 @@ pub fn wall_shear_stress<P: Population>(
             }
             let (x, y, z) = (cell % nx, (cell / nx) % ny, cell / (nx * ny));
             let p = [x as f64, y as f64, z as f64];
-            let h = 1e-4;
-            let mut n = [0.0; 3];
-            for a in 0..3 {
-                let (mut plus, mut minus) = (p, p);
-                plus[a] += h;
-                minus[a] -= h;
-                n[a] = (phi(plus) - phi(minus)) / (2.0 * h);
-            }
-            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-            if len.is_nan() || len <= 0.0 {
-                return None;
-            }
-            let n = [n[0] / len, n[1] / len, n[2] / len];
-            let distance = -phi(p);
-            if !(0.0..=2.0).contains(&distance) {
-                return None;
-            }
+            let (wall, n) = wall(p)?;
             let node = lattice.node_strain(x, y, z);
             let rho = 1.0 + node.drho;
-            let wall = [0, 1, 2].map(|a| p[a] + distance * n[a]);
             let (a1, a2) = (INNER[0], INNER[1]);
             let near = strain_at(lattice, [0, 1, 2].map(|a| wall[a] - a1 * n[a]));
             let far = strain_at(lattice, [0, 1, 2].map(|a| wall[a] - a2 * n[a]));
@@ -141,11 +172,7 @@ pub fn wall_shear_stress<P: Population>(
             };
             Some(WallShear {
                 node: [x, y, z],
-                wall_point: [
-                    p[0] + distance * n[0],
-                    p[1] + distance * n[1],
-                    p[2] + distance * n[2],
-                ],
+                wall_point: wall,
                 normal: n,
                 shear_stress: strain.map(|s| -2.0 * rho * nu * s),
             })
@@ -181,51 +208,122 @@ pub fn surface_shear_stress<P: Population>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::with_threads;
+    use crate::testing::{cylinder, grid, surface, to_mm, with_threads};
+    use crate::voxelize::Fluid;
     use crate::{Collision, Domain, Macroscopic};
 
-    /// The wall shear stress of steady Poiseuille flow in a pipe off the lattice (axis along z,
-    /// periodic): exactly τ_w = G R/2, along the axis, everywhere on the wall. The RMS relative
-    /// error over the wall points, measured 0.37 % / 0.22 % at R = 6.3 / 12.6 (the boundary
-    /// nodes' own values are 12.5 % / 6.0 % off: first order, and Π^neq at a bounce-back node is
-    /// not the flow's), is held to twice that, and it falls. The same on one thread and two.
+    /// The RMS relative error of the wall shear stress of steady Poiseuille flow in a pipe of
+    /// `radius` off the lattice (axis along z, periodic), against the exact τ_w = G R/2 along
+    /// the axis everywhere on the wall; the wall a level set, or (`mesh`) voxelized from a
+    /// cylinder of 256 sides. Every wall point's stress must lie along the axis, and be the
+    /// same on one thread and two.
+    fn pipe_shear_error(radius: f64, mesh: bool) -> f64 {
+        let n = (2.0 * radius).ceil() as usize + 3;
+        let c = [0.5 * (n - 1) as f64 + 0.13, 0.5 * (n - 1) as f64 - 0.07];
+        let phi =
+            move |p: [f64; 3]| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() - radius;
+        let dims = [n, n, 2];
+        let periodic = [false, false, true];
+        let g = grid(dims);
+        let triangulated = surface(
+            to_mm(&g, cylinder(2, c, radius, [-2.0, 4.0], 256, 6, 0.05).0),
+            cylinder(2, c, radius, [-2.0, 4.0], 256, 6, 0.05).1,
+        );
+        let domain = if mesh {
+            Domain::from_surface(&triangulated, &g, periodic, Fluid::Inside)
+                .unwrap()
+                .0
+        } else {
+            Domain::from_level_set(dims, periodic, phi)
+        };
+        let tau = 0.8;
+        let nu = (tau - 0.5) / 3.0;
+        let force = 4.0 * nu * 0.02 / (radius * radius);
+        let mut l = Lattice::<f64>::new(
+            domain,
+            Collision {
+                tau,
+                smagorinsky: 0.0,
+                body_force: [0.0, 0.0, force],
+            },
+        );
+        l.initialize(|_, _, _| Macroscopic::default());
+        for _ in 0..(20.0 * radius * radius / nu) as usize {
+            l.step();
+        }
+        let exact = force * radius / 2.0;
+        let distance = SurfaceDistance::new(&triangulated, &g).unwrap();
+        let shear_on = |threads| {
+            with_threads(threads, || {
+                if mesh {
+                    mesh_wall_shear_stress(&l, &distance)
+                } else {
+                    wall_shear_stress(&l, phi)
+                }
+            })
+        };
+        let shear = shear_on(2);
+        assert!(!shear.is_empty());
+        assert_eq!(shear, shear_on(1));
+        let mut e2 = 0.0;
+        for w in &shear {
+            assert!(w.shear_stress[0].abs() < 0.05 * exact, "{w:?}");
+            e2 += (w.shear_stress[2] / exact - 1.0).powi(2);
+        }
+        (e2 / shear.len() as f64).sqrt()
+    }
+
+    /// The level-set pipe: the RMS error, measured 0.37 % / 0.22 % at R = 6.3 / 12.6 (the
+    /// boundary nodes' own values are 12.5 % / 6.0 % off: first order, and Π^neq at a
+    /// bounce-back node is not the flow's), is held to twice that, and it falls.
     #[test]
     fn pipe_wall_shear_stress_is_g_r_over_2() {
-        let error = |radius: f64| {
-            let n = (2.0 * radius).ceil() as usize + 3;
-            let c = [0.5 * (n - 1) as f64 + 0.13, 0.5 * (n - 1) as f64 - 0.07];
-            let phi =
-                move |p: [f64; 3]| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() - radius;
-            let tau = 0.8;
-            let nu = (tau - 0.5) / 3.0;
-            let g = 4.0 * nu * 0.02 / (radius * radius);
-            let mut l = Lattice::<f64>::new(
-                Domain::from_level_set([n, n, 2], [false, false, true], phi),
-                Collision {
-                    tau,
-                    smagorinsky: 0.0,
-                    body_force: [0.0, 0.0, g],
-                },
-            );
-            l.initialize(|_, _, _| Macroscopic::default());
-            for _ in 0..(20.0 * radius * radius / nu) as usize {
-                l.step();
-            }
-            let exact = g * radius / 2.0;
-            let shear = with_threads(2, || wall_shear_stress(&l, phi));
-            assert!(!shear.is_empty());
-            assert_eq!(shear, with_threads(1, || wall_shear_stress(&l, phi)));
-            let mut e2 = 0.0;
-            for w in &shear {
-                assert!(w.shear_stress[0].abs() < 0.05 * exact, "{w:?}");
-                e2 += (w.shear_stress[2] / exact - 1.0).powi(2);
-            }
-            (e2 / shear.len() as f64).sqrt()
-        };
-        let (coarse, fine) = (error(6.3), error(12.6));
+        let (coarse, fine) = (pipe_shear_error(6.3, false), pipe_shear_error(12.6, false));
         assert!(
             coarse < 7.5e-3 && fine < 4.5e-3 && fine < coarse,
             "{coarse} {fine}"
         );
+    }
+
+    /// The same pipe voxelized from a triangulated cylinder, the wall points the mesh's nearest
+    /// points: within the level-set pipe's bounds, falling under refinement (measured 0.373 % /
+    /// 0.222 % at R = 6.3 / 12.6, the level set's 0.373 % / 0.221 %; 256 sides: the polygon's
+    /// sagitta is 7.5e-5 R).
+    #[test]
+    fn mesh_pipe_wall_shear_stress_is_g_r_over_2() {
+        let (coarse, fine) = (pipe_shear_error(6.3, true), pipe_shear_error(12.6, true));
+        assert!(
+            coarse < 7.5e-3 && fine < 4.5e-3 && fine < coarse,
+            "{coarse} {fine}"
+        );
+    }
+
+    /// The nearest point of the triangulated cylinder to points within reach is within the
+    /// sagitta of the exact circle's; beyond reach there is none.
+    #[test]
+    fn the_nearest_surface_point_lies_on_the_cylinder() {
+        let (radius, c) = (6.3, [8.13, 7.93]);
+        let g = grid([17, 17, 2]);
+        let (nodes, tris) = cylinder(2, c, radius, [-2.0, 4.0], 256, 6, 0.05);
+        let distance = SurfaceDistance::new(&surface(to_mm(&g, nodes), tris), &g).unwrap();
+        let sagitta = radius * (1.0 - (std::f64::consts::PI / 256.0).cos());
+        for k in 0..40 {
+            let angle = 0.37 * k as f64;
+            let r = radius - 1.9 + 3.8 * (k as f64 / 39.0);
+            let p = [
+                c[0] + r * angle.cos(),
+                c[1] + r * angle.sin(),
+                0.4 + 0.03 * k as f64,
+            ];
+            let q = distance.nearest(p).expect("a wall point within reach");
+            let rq = ((q[0] - c[0]).powi(2) + (q[1] - c[1]).powi(2)).sqrt();
+            assert!((rq - radius).abs() <= sagitta + 1e-12, "{p:?} → {q:?}");
+            let d = (0..3).map(|a| (q[a] - p[a]).powi(2)).sum::<f64>().sqrt();
+            assert!(
+                (d - (r - radius).abs()).abs() <= sagitta + 1e-9,
+                "{p:?}: {d}"
+            );
+        }
+        assert_eq!(distance.nearest([c[0], c[1], 1.0]), None);
     }
 }

@@ -38,8 +38,14 @@
 //! each sorted by x: a row tests the triangles of its bucket (O(rows × triangles per bucket)),
 //! a wall link those of at most four buckets within its x-range. Rows and planes run in
 //! parallel; the result does not depend on the thread count.
+//!
+//! **The nearest wall point** ([`SurfaceDistance`]): what the wall shear stress needs on a
+//! voxelized wall ([`crate::shear::mesh_wall_shear_stress`]), the point of the surface nearest
+//! to a node (Ericson's closest point of a triangle, [`mefi_mesh::closest_point_on_triangle`]),
+//! searched among the triangles binned in cubes of [`SurfaceDistance::REACH`] cells: a query
+//! reads the 27 cubes about its point, so every triangle within that reach is found.
 
-use mefi_mesh::{TriMesh, boundary_check, ray_triangle};
+use mefi_mesh::{TriMesh, boundary_check, closest_point_on_triangle, ray_triangle};
 use rayon::prelude::*;
 use thiserror::Error;
 
@@ -272,6 +278,119 @@ fn check(mesh: &TriMesh, grid: &Grid) -> Result<(), VoxelizeError> {
     Ok(())
 }
 
+/// The points of a closed triangle surface (mm) nearest to points of the lattice (lattice
+/// units), within [`Self::REACH`] cells.
+#[derive(Debug, Clone)]
+pub struct SurfaceDistance {
+    /// The triangles' corners in lattice units.
+    triangles: Vec<[[f64; 3]; 3]>,
+    /// The cube of the first bin (its lower corner is `REACH` times this) and the bins along
+    /// each axis.
+    first: [i64; 3],
+    bins: [usize; 3],
+    /// Bin b holds `items[start[b]..start[b + 1]]`, triangle indices in ascending order.
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl SurfaceDistance {
+    /// How far (cells) a query looks: a boundary node lies within √3 cells of the wall.
+    pub const REACH: f64 = 2.0;
+
+    /// The surface `mesh` (mm) placed on `grid`, refused as [`Domain::from_surface`] refuses
+    /// it (the same surface voxelizes and measures).
+    pub fn new(mesh: &TriMesh, grid: &Grid) -> Result<SurfaceDistance, VoxelizeError> {
+        check(mesh, grid)?;
+        let triangles: Vec<[[f64; 3]; 3]> = mesh
+            .tris
+            .iter()
+            .map(|t| t.map(|v| grid.to_lattice(mesh.nodes[v as usize])))
+            .collect();
+        let cube = |v: f64| (v / Self::REACH).floor() as i64;
+        let range = |t: &[[f64; 3]; 3]| {
+            let lo = [0, 1, 2].map(|a| cube(t.iter().map(|p| p[a]).fold(f64::INFINITY, f64::min)));
+            let hi =
+                [0, 1, 2].map(|a| cube(t.iter().map(|p| p[a]).fold(f64::NEG_INFINITY, f64::max)));
+            (lo, hi)
+        };
+        let mut first = [i64::MAX; 3];
+        let mut last = [i64::MIN; 3];
+        for t in &triangles {
+            let (lo, hi) = range(t);
+            for a in 0..3 {
+                first[a] = first[a].min(lo[a]);
+                last[a] = last[a].max(hi[a]);
+            }
+        }
+        let bins = [0, 1, 2].map(|a| (last[a] - first[a] + 1) as usize);
+        let bin = |c: [i64; 3]| {
+            let r = [0, 1, 2].map(|a| (c[a] - first[a]) as usize);
+            r[0] + bins[0] * (r[1] + bins[1] * r[2])
+        };
+        // Counting sort into the bins: triangle order within each.
+        let mut count = vec![0u32; bins[0] * bins[1] * bins[2] + 1];
+        let each_bin = |t: &[[f64; 3]; 3], f: &mut dyn FnMut(usize)| {
+            let (lo, hi) = range(t);
+            for k in lo[2]..=hi[2] {
+                for j in lo[1]..=hi[1] {
+                    for i in lo[0]..=hi[0] {
+                        f(bin([i, j, k]));
+                    }
+                }
+            }
+        };
+        for t in &triangles {
+            each_bin(t, &mut |b| count[b + 1] += 1);
+        }
+        for b in 1..count.len() {
+            count[b] += count[b - 1];
+        }
+        let start = count.clone();
+        let mut items = vec![0u32; *count.last().unwrap_or(&0) as usize];
+        for (n, t) in triangles.iter().enumerate() {
+            each_bin(t, &mut |b| {
+                items[count[b] as usize] = n as u32;
+                count[b] += 1;
+            });
+        }
+        Ok(SurfaceDistance {
+            triangles,
+            first,
+            bins,
+            start,
+            items,
+        })
+    }
+
+    /// The point of the surface nearest to `p` (lattice units), if one lies within
+    /// [`Self::REACH`] cells; of equally near triangles the first met in a fixed order.
+    pub fn nearest(&self, p: [f64; 3]) -> Option<[f64; 3]> {
+        let centre = [0, 1, 2].map(|a| (p[a] / Self::REACH).floor() as i64 - self.first[a]);
+        let mut best: Option<(f64, [f64; 3])> = None;
+        for dk in -1..=1 {
+            for dj in -1..=1 {
+                for di in -1..=1 {
+                    let c = [centre[0] + di, centre[1] + dj, centre[2] + dk];
+                    if (0..3).any(|a| c[a] < 0 || c[a] >= self.bins[a] as i64) {
+                        continue;
+                    }
+                    let b = c[0] as usize
+                        + self.bins[0] * (c[1] as usize + self.bins[1] * c[2] as usize);
+                    for &t in &self.items[self.start[b] as usize..self.start[b + 1] as usize] {
+                        let q = closest_point_on_triangle(p, self.triangles[t as usize]);
+                        let d2 = (0..3).map(|a| (q[a] - p[a]).powi(2)).sum::<f64>();
+                        if best.is_none_or(|(b2, _)| d2 < b2) {
+                            best = Some((d2, q));
+                        }
+                    }
+                }
+            }
+        }
+        best.filter(|&(d2, _)| d2 <= Self::REACH * Self::REACH)
+            .map(|(_, q)| q)
+    }
+}
+
 /// The wall links of plane `z`: for each fluid node with a wall link, its index and the link's
 /// fractions (negative towards fluid), in node order; and the counts of the report.
 fn wall_links(d: &Domain, surface: &Surface, z: usize) -> (Vec<(usize, [f32; Q])>, VoxelizeReport) {
@@ -500,35 +619,8 @@ mod tests {
 
     use super::*;
     use crate::lattice::C;
-    use crate::testing::with_threads;
+    use crate::testing::{cylinder, grid, surface, to_mm, with_threads};
     use crate::verification::{OffLatticePipe, poiseuille_in, poiseuille_pipe};
-
-    /// The placement of the test lattices in mm (a generic origin and spacing, so that the mm ↔
-    /// lattice mapping is exercised).
-    fn grid(dims: [usize; 3]) -> Grid {
-        Grid {
-            origin_mm: [-1.7, 0.4, 2.1],
-            dx_mm: 0.3,
-            dims,
-        }
-    }
-
-    /// `nodes` (lattice units of `grid`) in mm.
-    fn to_mm(grid: &Grid, nodes: Vec<[f64; 3]>) -> Vec<[f64; 3]> {
-        nodes
-            .into_iter()
-            .map(|p| [0, 1, 2].map(|a| grid.origin_mm[a] + grid.dx_mm * p[a]))
-            .collect()
-    }
-
-    fn surface(nodes: Vec<[f64; 3]>, tris: Vec<[u32; 3]>) -> TriMesh {
-        TriMesh {
-            tri_tags: vec![1; tris.len()],
-            nodes,
-            tris,
-            ..Default::default()
-        }
-    }
 
     /// The icosahedron subdivided `level` times (each triangle into 4: [`TriMesh::icosphere`]
     /// at frequency 2^level), its nodes on the sphere of `radius` about `centre` (lattice
@@ -536,61 +628,6 @@ mod tests {
     fn icosphere(level: usize, radius: f64, centre: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
         let mesh = TriMesh::icosphere(radius, centre, 1 << level);
         (mesh.nodes, mesh.tris)
-    }
-
-    /// A closed cylinder of `radius` about `centre` (the two coordinates across `axis`, lattice
-    /// units), from `ends[0]` to `ends[1]` along `axis`: `around` sides (the first node at angle
-    /// `phase`), `along` rings of quads, caps fanned from their centres.
-    fn cylinder(
-        axis: usize,
-        centre: [f64; 2],
-        radius: f64,
-        ends: [f64; 2],
-        around: usize,
-        along: usize,
-        phase: f64,
-    ) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-        let place = |u: f64, v: f64, w: f64| {
-            let mut p = [0.0; 3];
-            p[axis] = w;
-            p[(axis + 1) % 3] = u;
-            p[(axis + 2) % 3] = v;
-            p
-        };
-        let mut nodes = Vec::new();
-        for k in 0..=along {
-            let w = ends[0] + (ends[1] - ends[0]) * k as f64 / along as f64;
-            for j in 0..around {
-                let a = phase + 2.0 * std::f64::consts::PI * j as f64 / around as f64;
-                nodes.push(place(
-                    centre[0] + radius * a.cos(),
-                    centre[1] + radius * a.sin(),
-                    w,
-                ));
-            }
-        }
-        let ring = |k: usize, j: usize| (k * around + j % around) as u32;
-        let mut tris = Vec::new();
-        for k in 0..along {
-            for j in 0..around {
-                let (a, b, c, d) = (
-                    ring(k, j),
-                    ring(k, j + 1),
-                    ring(k + 1, j + 1),
-                    ring(k + 1, j),
-                );
-                tris.extend([[a, b, c], [a, c, d]]);
-            }
-        }
-        let bottom = nodes.len() as u32;
-        nodes.push(place(centre[0], centre[1], ends[0]));
-        let top = nodes.len() as u32;
-        nodes.push(place(centre[0], centre[1], ends[1]));
-        for j in 0..around {
-            tris.push([bottom, ring(0, j + 1), ring(0, j)]);
-            tris.push([top, ring(along, j), ring(along, j + 1)]);
-        }
-        (nodes, tris)
     }
 
     /// The convex polyhedron's level set max_t (n_t · p − d_t) over its faces' outward unit

@@ -20,7 +20,9 @@ mod vtu;
 pub use error::MeshError;
 pub use npy::{load_tet_mesh, load_tri_mesh, save_tet_mesh, save_tri_mesh};
 pub use npy_array::write as write_npy;
-pub use predicates::{ray_triangle, surfaces_intersect, triangles_intersect};
+pub use predicates::{
+    closest_point_on_triangle, ray_triangle, surfaces_intersect, triangles_intersect,
+};
 pub use quality::{
     QualityStats, boundary_check, closed_surface_volume, surface_area, tet_mean_ratio, tet_quality,
     tet_signed_volume,

@@ -1,5 +1,6 @@
 //! Geometric predicates on triangles: ray casting (Möller & Trumbore 1997, "Fast, minimum
-//! storage ray/triangle intersection", J. Graphics Tools 2(1)), triangle–triangle intersection
+//! storage ray/triangle intersection", J. Graphics Tools 2(1)), the closest point of a triangle
+//! (Ericson 2005, "Real-Time Collision Detection", §5.1.5), triangle–triangle intersection
 //! (after Möller 1997, "A fast triangle-triangle intersection test", J. Graphics Tools 2(2):
 //! plane-side rejection, then overlap of the two triangles' intervals on the planes' common line,
 //! with a 2-D edge/containment test for coplanar pairs), and a broad-phase search for
@@ -41,6 +42,52 @@ pub fn ray_triangle(origin: Point, dir: Point, tri: [Point; 3]) -> Option<f64> {
     }
     let t = dot(e2, q) * inv;
     (t >= 0.0).then_some(t)
+}
+
+/// The point of the closed triangle `tri` nearest to `p` (Ericson 2005, §5.1.5): `p` is placed
+/// among the Voronoi regions of the vertices, edges and face by the signs of its barycentric
+/// parts, and projected on the one it falls in. A degenerate triangle (collinear or coincident
+/// vertices) gives a point of its edges or vertices, not necessarily the nearest one.
+pub fn closest_point_on_triangle(p: Point, tri: [Point; 3]) -> Point {
+    let [a, b, c] = tri;
+    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = sub(p, b);
+    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let along = |o: Point, e: Point, t: f64| [o[0] + t * e[0], o[1] + t * e[1], o[2] + t * e[2]];
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return along(a, ab, d1 / (d1 - d3));
+    }
+    let cp = sub(p, c);
+    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return along(a, ac, d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return along(b, sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let sum = va + vb + vc;
+    if sum == 0.0 {
+        // Degenerate: no face region; the nearest of the vertices.
+        return *[a, b, c]
+            .iter()
+            .min_by(|x, y| norm(sub(p, **x)).total_cmp(&norm(sub(p, **y))))
+            .unwrap_or(&a);
+    }
+    let (v, w) = (vb / sum, vc / sum);
+    [0, 1, 2].map(|k| a[k] + ab[k] * v + ac[k] * w)
 }
 
 /// Whether the closed triangles `a` and `b` share a point.

@@ -136,3 +136,49 @@ fn surfaces_intersect_finds_a_planted_triangle() {
         .unwrap();
     assert_eq!(pool.install(|| surfaces_intersect(&a, &b)), Some((i, j)));
 }
+
+/// The closest point of a triangle against a brute-force minimum over a fine barycentric
+/// sampling (spacing 1/400 of the edges, so within ~1/400 of an edge length), for points
+/// in every Voronoi region (the face, three edges, three vertices) and off the plane on both
+/// sides; exact for the face region (the projection) and at the vertices.
+#[test]
+fn closest_point_on_triangle_is_the_nearest() {
+    let tri = [[0.2, -0.1, 0.3], [1.4, 0.2, 0.1], [0.5, 1.1, -0.2]];
+    let sampled = |p: Point| {
+        let n = 400;
+        let mut best = f64::INFINITY;
+        for i in 0..=n {
+            for j in 0..=n - i {
+                let (v, w) = (i as f64 / n as f64, j as f64 / n as f64);
+                let q = [0, 1, 2]
+                    .map(|k| tri[0][k] + v * (tri[1][k] - tri[0][k]) + w * (tri[2][k] - tri[0][k]));
+                best = best.min(norm(sub(p, q)));
+            }
+        }
+        best
+    };
+    let mut seed = 7u64;
+    let mut uniform = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..200 {
+        let p = [0, 1, 2].map(|_| 4.0 * uniform() - 1.5);
+        let c = closest_point_on_triangle(p, tri);
+        let d = norm(sub(p, c));
+        let brute = sampled(p);
+        assert!(d <= brute + 1e-12, "{p:?}: {d} beyond the sampled {brute}");
+        assert!(brute - d < 5e-3, "{p:?}: {d} against the sampled {brute}");
+    }
+    // The face region: the orthogonal projection; a vertex region: the vertex.
+    let n = cross(sub(tri[1], tri[0]), sub(tri[2], tri[0]));
+    let n = scale(n, 1.0 / norm(n));
+    let centroid = [0, 1, 2].map(|k| (tri[0][k] + tri[1][k] + tri[2][k]) / 3.0);
+    let above = [0, 1, 2].map(|k| centroid[k] + 0.7 * n[k]);
+    let c = closest_point_on_triangle(above, tri);
+    assert!(norm(sub(c, centroid)) < 1e-14, "{c:?}");
+    let beyond = [0, 1, 2].map(|k| tri[1][k] + 2.0 * (tri[1][k] - centroid[k]));
+    assert_eq!(closest_point_on_triangle(beyond, tri), tri[1]);
+}
