@@ -59,12 +59,18 @@
 //! where their supports overlap. Between `force` and `step`, [`Lattice::node_macroscopic`] reads
 //! the velocity the collision will use, u* + F/(2ρ).
 //!
+//! **Near walls** (a leaflet's attachment to the aortic root): where a marker's support
+//! touches solid nodes, the kernel is restricted to the fluid nodes and renormalized to unit
+//! sum, δ̃(x − X) = δ(x − X)/Σ_fluid δ, for both the interpolation and the spreading (which stay
+//! each other's adjoint). Its zeroth moment is kept: a uniform velocity is interpolated exactly
+//! and the spread force is the markers' force, none lost into the wall; its first moment is not,
+//! so the force's centre moves by up to about a cell away from the wall — within the diffuse
+//! interface's first order. [`ForcingReport::wall_markers`] counts such markers.
+//!
 //! What is refused ([`IbError`]): a marker whose support leaves the box through a non-periodic
-//! face, or touches a solid node (the kernel would lose weight there, and the force on it would
-//! be lost; a leaflet's attachment to the wall will need a kernel renormalized near walls, as
-//! Griffith et al. 2009 do — not here). So the fluid must extend at least 2 dx beyond a surface
-//! on both sides: around an endocardium, fictitious fluid outside the cavity. Nodes of open
-//! boundaries are not checked: keep markers 2 nodes away from them.
+//! face, or has less than ¼ of its kernel on fluid nodes (half a cell beyond a plane wall; a
+//! marker inside a body). Nodes of open boundaries are not checked: keep markers 2 nodes away
+//! from them.
 
 use mefi_mesh::TriMesh;
 use rayon::prelude::*;
@@ -170,14 +176,16 @@ pub enum IbError {
         dims: [usize; 3],
     },
     #[error(
-        "surface {surface}, marker {marker} at {position:?}: its kernel support touches the solid \
-         node {node:?}"
+        "surface {surface}, marker {marker} at {position:?}: only {fluid_share:.3} of its kernel \
+         lies on fluid nodes (at least 0.25 needed: a marker at most half a cell beyond a wall); \
+         its nearest solid node is {node:?}"
     )]
     Solid {
         surface: usize,
         marker: usize,
         position: [f64; 3],
         node: [usize; 3],
+        fluid_share: f64,
     },
     #[error("no surface {id}")]
     UnknownSurface { id: usize },
@@ -430,6 +438,9 @@ pub struct ForcingReport {
     /// max_X |U_b − U(X)| after the last correction (dx/dt).
     pub slip_residual: f64,
     pub markers: usize,
+    /// Of those, markers within 2 dx of a solid node, their kernel renormalized on the fluid
+    /// nodes.
+    pub wall_markers: usize,
     /// Nodes in the union of the markers' supports.
     pub support_nodes: usize,
 }
@@ -570,6 +581,7 @@ impl ImmersedBoundary {
         let limit = self.forcing.tolerance * self.forcing.reference_speed;
         let mut report = ForcingReport {
             markers,
+            wall_markers: support.wall_markers,
             support_nodes: nodes,
             ..ForcingReport::default()
         };
@@ -679,11 +691,13 @@ impl ImmersedBoundary {
             index: Vec::with_capacity(points.len()),
             delta: Vec::with_capacity(points.len()),
             dims: domain.dims,
+            wall_markers: 0,
         };
         let mut failure = None;
         for st in stencils {
             match st {
-                Ok((cells, d)) => {
+                Ok((cells, d, near_wall)) => {
+                    support.wall_markers += near_wall as usize;
                     let mut ix = [0u32; STENCIL];
                     for (k, &c) in cells.iter().enumerate() {
                         if self.slot[c] == u32::MAX {
@@ -726,6 +740,8 @@ struct Support {
     index: Vec<[u32; STENCIL]>,
     delta: Vec<[f64; STENCIL]>,
     dims: [usize; 3],
+    /// Points whose kernel touched a solid node (renormalized on the fluid nodes).
+    wall_markers: usize,
 }
 
 impl Support {
@@ -771,8 +787,14 @@ fn map_indexed<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T
 }
 
 /// The support of `point`: its 64 nodes' cells (x fastest within the 4 × 4 × 4 block, wrapped
-/// on periodic axes) and δ(x − X) at each.
-fn stencil(domain: &Domain, point: &Point) -> Result<([usize; STENCIL], [f64; STENCIL]), IbError> {
+/// on periodic axes) and δ(x − X) at each, and whether it touches a solid node: then the
+/// kernel is restricted to the fluid nodes and renormalized to unit sum (the module doc's
+/// "Near walls").
+#[allow(clippy::type_complexity)]
+fn stencil(
+    domain: &Domain,
+    point: &Point,
+) -> Result<([usize; STENCIL], [f64; STENCIL], bool), IbError> {
     let position = point.position;
     let mut first = [0i64; 3];
     let mut weights = [[0.0; SUPPORT]; 3];
@@ -803,27 +825,49 @@ fn stencil(domain: &Domain, point: &Point) -> Result<([usize; STENCIL], [f64; ST
     }
     let mut cells = [0usize; STENCIL];
     let mut delta = [0.0; STENCIL];
+    // The solid share of the kernel, and the solid node of the largest weight.
+    let mut solid_weight = 0.0;
+    let mut nearest_solid: Option<(f64, [usize; 3])> = None;
     for k in 0..SUPPORT {
         for j in 0..SUPPORT {
             for i in 0..SUPPORT {
                 let e = i + SUPPORT * (j + SUPPORT * k);
-                let d = weights[0][i] * weights[1][j] * weights[2][k];
+                let mut d = weights[0][i] * weights[1][j] * weights[2][k];
                 let cell = domain.index(nodes[0][i], nodes[1][j], nodes[2][k]);
                 if d > 0.0 && domain.is_solid(cell) {
-                    return Err(IbError::Solid {
-                        surface: point.surface,
-                        marker: point.marker,
-                        position,
-                        node: [nodes[0][i], nodes[1][j], nodes[2][k]],
-                    });
+                    solid_weight += d;
+                    if nearest_solid.is_none_or(|(w, _)| d > w) {
+                        nearest_solid = Some((d, [nodes[0][i], nodes[1][j], nodes[2][k]]));
+                    }
+                    d = 0.0;
                 }
                 cells[e] = cell;
                 delta[e] = d;
             }
         }
     }
-    Ok((cells, delta))
+    if let Some((_, node)) = nearest_solid {
+        let fluid_share = delta.iter().sum::<f64>();
+        if fluid_share < MIN_FLUID_SHARE {
+            return Err(IbError::Solid {
+                surface: point.surface,
+                marker: point.marker,
+                position,
+                node,
+                fluid_share,
+            });
+        }
+        debug_assert!((fluid_share + solid_weight - 1.0).abs() < 1e-12);
+        for d in &mut delta {
+            *d /= fluid_share;
+        }
+    }
+    Ok((cells, delta, nearest_solid.is_some()))
 }
+
+/// The least share of a marker's kernel on fluid nodes: ½ for a marker on a plane wall
+/// half-way between the last fluid and the first solid node, ¼ half a cell beyond it.
+const MIN_FLUID_SHARE: f64 = 0.25;
 
 #[cfg(test)]
 mod tests {
@@ -1019,18 +1063,101 @@ mod tests {
         let mut l = Lattice::<f64>::new(solid, l.collision);
         ib.set_positions(id, &[[3.0, 3.0, 3.0], [4.0, 3.0, 3.0], [3.0, 4.0, 3.0]])
             .unwrap();
-        // x = 6 is solid; a marker at x = 4 gives it weight φ(2) = 0, at 4.3 weight φ(1.7) > 0.
-        assert!(ib.force(&mut l).is_ok());
-        ib.set_positions(id, &[[3.0, 3.0, 3.0], [4.3, 3.0, 3.0], [3.0, 4.0, 3.0]])
+        // x = 6, 7 are solid, the wall at 5.5: a marker at x = 4 gives x = 6 weight φ(2) = 0; at
+        // 6.0 (half a cell beyond the wall) ¼ of its kernel is on fluid nodes, the least allowed;
+        // at 6.3 only φ(1.3) + φ(1.7) = 0.161 (x = 5, and x = 8 wrapped to the fluid x = 0).
+        assert_eq!(ib.force(&mut l).unwrap().wall_markers, 0);
+        ib.set_positions(id, &[[3.0, 3.0, 3.0], [6.0, 3.0, 3.0], [3.0, 4.0, 3.0]])
             .unwrap();
-        assert!(matches!(
-            ib.force(&mut l),
+        assert_eq!(ib.force(&mut l).unwrap().wall_markers, 1);
+        ib.set_positions(id, &[[3.0, 3.0, 3.0], [6.3, 3.0, 3.0], [3.0, 4.0, 3.0]])
+            .unwrap();
+        match ib.force(&mut l) {
             Err(IbError::Solid {
                 marker: 1,
-                node: [6, 2, 2],
+                node: [6, 3, 3],
+                fluid_share,
                 ..
+            }) => {
+                let expected = peskin_kernel(1.3) + peskin_kernel(1.7);
+                assert!((fluid_share - expected).abs() < 1e-12, "{fluid_share}")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// Near a wall the kernel is renormalized on the fluid nodes: its weights sum to one (a
+    /// uniform field is interpolated exactly) and are zero on solid nodes, and the spread force
+    /// is the markers' force, none of it on solid nodes; away from walls the kernel is Peskin's
+    /// unchanged.
+    #[test]
+    fn the_kernel_is_renormalized_at_walls() {
+        let domain = Domain::from_level_set([10, 10, 10], [true; 3], |q| 2.5 - q[0]);
+        let mut l = Lattice::<f64>::new(
+            domain,
+            Collision {
+                tau: 0.8,
+                smagorinsky: 0.0,
+                body_force: [0.0; 3],
+            },
+        );
+        l.initialize(|_, _, _| Macroscopic::default());
+        let points: Vec<[f64; 3]> = (0..12)
+            .map(|k| {
+                [
+                    2.0 + 0.25 * k as f64,
+                    4.1 + 0.1 * k as f64,
+                    5.3 - 0.07 * k as f64,
+                ]
             })
-        ));
+            .collect();
+        for (marker, &position) in points.iter().enumerate() {
+            let point = Point {
+                position,
+                surface: 0,
+                marker,
+            };
+            let (cells, delta, near_wall) = stencil(&l.domain, &point).unwrap();
+            let sum: f64 = delta.iter().sum();
+            assert!((sum - 1.0).abs() < 1e-15, "{position:?}: Σδ = {sum}");
+            assert_eq!(near_wall, position[0] < 4.0, "{position:?}");
+            for (c, d) in cells.iter().zip(&delta) {
+                assert!(!l.domain.is_solid(*c) || *d == 0.0, "{position:?}");
+            }
+            if !near_wall {
+                let w = position.map(|x| axis_weights(x).1);
+                for (e, d) in delta.iter().enumerate() {
+                    let (i, j, k) = (
+                        e % SUPPORT,
+                        (e / SUPPORT) % SUPPORT,
+                        e / (SUPPORT * SUPPORT),
+                    );
+                    assert_eq!(*d, w[0][i] * w[1][j] * w[2][k], "{position:?}");
+                }
+            }
+        }
+        let mut ib = ImmersedBoundary::new(forcing(1));
+        let areas = vec![0.3; points.len()];
+        let id = ib.add_surface(Surface::from_markers(points.clone(), areas).unwrap());
+        ib.set_velocities(id, &vec![[0.0; 3]; points.len()])
+            .unwrap();
+        let report = ib.force(&mut l).unwrap();
+        // Markers below x = 4 reach the solid x ≤ 2 with weight.
+        assert_eq!(report.wall_markers, 8);
+        let total = ib.surface(id).unwrap().total_force();
+        let field = l.force_field().unwrap();
+        let mut spread = [0.0; 3];
+        for (cell, f) in field.iter().enumerate() {
+            if l.domain.is_solid(cell) {
+                assert_eq!(*f, [0.0; 3], "cell {cell}");
+            }
+            for a in 0..3 {
+                spread[a] += f[a];
+            }
+        }
+        for a in 0..3 {
+            assert!((spread[a] + total[a]).abs() < 1e-15, "{spread:?} {total:?}");
+        }
     }
 
     /// The spread force is the markers' force, Σ_x f(x) = Σ_X F(X) ΔA_X (the kernel sums to

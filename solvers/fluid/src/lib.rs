@@ -35,8 +35,9 @@
 //! on a wall voxelized from a triangulated cylinder; the wall force against the
 //! body force it balances;
 //! the immersed boundary on IB-driven Couette flow and Stokes' second problem (first order, as
-//! a diffuse interface is) and by the leakage through a translating closed sphere (under 0.1 %
-//! of the swept volume per cycle);
+//! a diffuse interface is), by the leakage through a translating closed sphere (under 0.1 %
+//! of the swept volume per cycle), and, its kernel renormalized at walls, by a plate closing a
+//! channel from wall to wall (leakage under 1e-5 of the open flow, momentum balanced);
 //! the DFG cylinder benchmarks (Schäfer & Turek 1996; [`verification::schafer_turek`]): 2D-2,
 //! vortex shedding at Re = 100 (St, c_D,max and c_L,max within 0.7 %, 1.7 % and 0.3 % of the
 //! 1996 intervals' midpoints at D/dx = 30), and 3D-1Z, steady flow at Re = 20 past the circular
@@ -46,10 +47,10 @@
 //! above f64's (the row allows 5 % of the discretisation error); the collision sums its
 //! momentum term in f64 for it (see `solver`'s `collide_lanes`).
 //!
-//! Not yet: an immersed-boundary kernel renormalized near walls (markers within 2 dx of a solid
-//! node are refused), a structure coupled two-way through the IB, and 3D-1Z's c_D within the
-//! issue's 2 % on a single grid that `mefi validate` runs (about D/dx = 20: 8× the nodes of the
-//! D/dx = 10 run; the row judges the grid-converged value).
+//! Not yet: a structure coupled two-way through the IB (the interface is here: positions and
+//! velocities in, traction out), and 3D-1Z's c_D within the 2 % on a single grid that
+//! `mefi validate` runs (about D/dx = 20: 8× the nodes of the D/dx = 10 run; the row judges the
+//! grid-converged value).
 
 // Direction and tensor indices address several arrays at once (c_i, w_i, f_i; Π_ab): index loops
 // read as the formulas do.

@@ -36,6 +36,14 @@
 //! the sheared layer), the defect of the enclosed fluid's rigid motion (the mean velocity at
 //! r < R − 2 relative to the sphere's, which the outer shear drags through the diffuse
 //! interface), and (full size) the leakage of plain direct forcing, one correction per step.
+//!
+//! (c) **A closed valve: the kernel at walls.** A channel between plane walls of solid nodes,
+//! driven by a body force along it, closed by a plate of fixed markers spanning it from wall to
+//! wall ([`ib_closed_channel`]): the markers on and near the walls have their kernels
+//! renormalized on the fluid nodes ([`crate::ib`], "Near walls"). Compared: the steady flow
+//! rate through the channel against the open channel's (at most 1e-4), and the momentum
+//! balance, plate + walls = body force (to 1e-6; a kernel cut at the wall would lose force into
+//! it). Reported beside: the leakage of the same plate stopped 2 dx short of the walls.
 
 use mefi_mesh::TriMesh;
 use mefi_validation::{Case, CaseError, Criterion, Row, Size};
@@ -297,6 +305,129 @@ pub fn ib_stokes_second(depth: f64) -> Result<StokesResult, CaseError> {
     })
 }
 
+/// What one closed-channel run gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClosedChannelResult {
+    pub nodes_across: usize,
+    /// The gap (dx) left between the plate's edge markers and each wall.
+    pub inset: f64,
+    pub markers: usize,
+    /// Markers whose kernel the walls renormalized.
+    pub wall_markers: usize,
+    /// The steady flow rate through the channel / the open channel's G H³/(12ν).
+    pub leakage: f64,
+    /// The force on the plate −Σ F ΔA and on the walls (momentum exchange), as shares of the
+    /// body force G × fluid volume.
+    pub plate_share: f64,
+    pub wall_share: f64,
+    pub slip_residual: f64,
+    pub steps: usize,
+}
+
+/// Rows of solid nodes on each side of the closed channel, beyond its walls: the kernel of a
+/// marker on a wall reaches 2 of them, and stays inside the box.
+const CHANNEL_SOLID_ROWS: usize = 3;
+
+/// A closed valve in its simplest form: a channel between plane walls of solid nodes
+/// (level-set walls at y = 2.5 and n_y − 3.5, H = n_y − 6, half-way bounce-back), periodic in
+/// x (n_x = n_y) and z, driven by a body force G along x (G n_x = 0.003: a pressure jump of
+/// 0.001, 0.3 % density), closed by a plate of fixed markers across it at x = n_x/2 + 0.3,
+/// spacing ½ dx, from `inset` above the lower wall to `inset` below the upper. With inset 0 the
+/// edge markers sit on the walls and their kernels are renormalized on the fluid nodes; inset 2
+/// is the closest a plate could reach with the kernel refused at walls. From rest until the flow
+/// rate changes by less than 1e-9 of the open channel's over 100 steps.
+pub fn ib_closed_channel(ny: usize, inset: f64) -> Result<ClosedChannelResult, CaseError> {
+    let err = |e| CaseError::new(NAME, e);
+    let (nx, nz) = (ny, PLANE_NODES);
+    let lower = CHANNEL_SOLID_ROWS as f64 - 0.5;
+    let upper = (ny - CHANNEL_SOLID_ROWS) as f64 - 0.5;
+    let height = upper - lower;
+    let force = 0.003 / nx as f64;
+    let domain = Domain::from_level_set([nx, ny, nz], [true, false, true], |p| {
+        (lower - p[1]).max(p[1] - upper)
+    });
+    let mut lattice = Lattice::<f64>::new(
+        domain,
+        Collision {
+            body_force: [force, 0.0, 0.0],
+            ..collision()
+        },
+    );
+    lattice.initialize(|_, _, _| Macroscopic::default());
+    let x_plate = nx as f64 / 2.0 + 0.3;
+    let rows = ((height - 2.0 * inset) / PLANE_SPACING).round() as usize;
+    let dy = (height - 2.0 * inset) / rows as f64;
+    let across = (nz as f64 / PLANE_SPACING).round() as usize;
+    let mut positions = Vec::with_capacity((rows + 1) * across);
+    for k in 0..across {
+        for j in 0..=rows {
+            positions.push([
+                x_plate,
+                lower + inset + dy * j as f64,
+                PLANE_SPACING * (k as f64 + 0.5),
+            ]);
+        }
+    }
+    let markers = positions.len();
+    let areas = vec![dy * PLANE_SPACING; markers];
+    let mut ib = ImmersedBoundary::new(Forcing {
+        max_iterations: 20,
+        tolerance: 1e-4,
+        reference_speed: PLANE_SPEED,
+    });
+    let id = ib.add_surface(Surface::from_markers(positions, areas).map_err(err)?);
+    ib.set_velocities(id, &vec![[0.0; 3]; markers])
+        .map_err(err)?;
+    let open_rate = force * height.powi(3) / (12.0 * nu());
+    // The flow rate per unit depth through the section half a box from the plate.
+    let section = (x_plate as usize + nx / 2) % nx;
+    let rate = |l: &Lattice<f64>| {
+        let mut q = 0.0;
+        for z in 0..nz {
+            for y in 0..ny {
+                let m = l.node_macroscopic(section, y, z);
+                q += (1.0 + m.drho) * m.u[0];
+            }
+        }
+        q / nz as f64
+    };
+    let max_steps = (60.0 * height * height / nu()) as usize;
+    let (mut previous, mut steps) = (f64::INFINITY, 0);
+    let report = loop {
+        let report = ib.force(&mut lattice).map_err(err)?;
+        if steps % 100 == 0 && steps > 0 {
+            let q = rate(&lattice);
+            if !q.is_finite() {
+                return Err(CaseError::new(
+                    NAME,
+                    format!("closed channel n_y = {ny}: diverged"),
+                ));
+            }
+            let change = (q - previous).abs();
+            previous = q;
+            if change < 1e-9 * open_rate || steps >= max_steps {
+                break report;
+            }
+        }
+        lattice.step();
+        steps += 1;
+    };
+    let body = force * lattice.domain.fluid_count() as f64;
+    let plate = ib.surface(id).map_err(err)?.total_force()[0];
+    let walls = lattice.wall_force(|_| true)[0];
+    Ok(ClosedChannelResult {
+        nodes_across: ny,
+        inset,
+        markers,
+        wall_markers: report.wall_markers,
+        leakage: previous / open_rate,
+        plate_share: plate / body,
+        wall_share: walls / body,
+        slip_residual: report.slip_residual,
+        steps,
+    })
+}
+
 /// The longest edge of a triangle mesh.
 fn longest_edge(nodes: &[[f64; 3]], tris: &[[u32; 3]]) -> f64 {
     let mut longest = 0.0f64;
@@ -534,6 +665,14 @@ impl IbMovingWall {
         }
     }
 
+    /// The closed channel: nodes across (solid rows included).
+    pub fn channel_heights(size: Size) -> Vec<usize> {
+        match size {
+            Size::Test => vec![16, 32],
+            Size::Full => vec![16, 32, 64],
+        }
+    }
+
     /// The translating sphere: radii (dx).
     pub fn sphere_radii(size: Size) -> Vec<f64> {
         match size {
@@ -563,7 +702,7 @@ impl Case for IbMovingWall {
     }
 
     fn description(&self) -> &'static str {
-        "immersed boundary (Peskin 4-point kernel, multi-direct forcing): IB-driven Couette flow and Stokes' second problem against their exact profiles under refinement (first order); leakage through a translating closed sphere against its swept volume"
+        "immersed boundary (Peskin 4-point kernel, multi-direct forcing): IB-driven Couette flow and Stokes' second problem against their exact profiles under refinement (first order); leakage through a translating closed sphere against its swept volume; a plate closing a channel between solid walls (kernel renormalized there): leakage and momentum balance"
     }
 
     fn run(&self, size: Size) -> Result<Vec<Row>, CaseError> {
@@ -719,9 +858,45 @@ impl Case for IbMovingWall {
                 );
             }
         }
+
+        // (c) A closed channel: the kernel renormalized at the walls.
+        let source =
+            "a closed valve: no flow through a plate of fixed markers spanning the channel";
+        let channels: Vec<ClosedChannelResult> = Self::channel_heights(size)
+            .into_iter()
+            .map(|ny| ib_closed_channel(ny, 0.0))
+            .collect::<Result<_, _>>()?;
+        for r in &channels {
+            let setup = format!(
+                "n_y = {} (H = {} dx between solid walls), {} markers, {} of them within 2 dx of a wall (kernel renormalized); {} steps from rest; slip residual {:.2e}; τ = {TAU}",
+                r.nodes_across,
+                r.nodes_across - 2 * CHANNEL_SOLID_ROWS,
+                r.markers,
+                r.wall_markers,
+                r.steps,
+                r.slip_residual
+            );
+            rows.push(
+                row(format!("closed_channel_leakage@ny={}", r.nodes_across), "1", 0.0, r.leakage, CHANNEL_LEAKAGE, Criterion::AtMost, source)
+                    .note(format!("the steady flow rate through the channel over the open channel's G H³/(12ν); at most 1e-4: the forcing stops at a slip of 1e-4 × 0.02 dx/dt, 1.3e-4 of the open channel's mean speed at n_y = 16; {setup}")),
+            );
+            rows.push(
+                row(format!("closed_channel_momentum@ny={}", r.nodes_across), "1", 1.0, r.plate_share + r.wall_share, 1e-6, Criterion::Relative, "momentum balance: plate + walls = body force G × fluid volume")
+                    .note(format!("the plate's force −Σ F ΔA ({:.6} of the body force) plus the walls' by momentum exchange ({:.2e}): the renormalized kernel spreads all of the markers' force onto fluid nodes (a kernel cut at the wall would lose its solid share); within 1e-6, the steady state's convergence; {setup}", r.plate_share, r.wall_share)),
+            );
+        }
+        let finest = channels[channels.len() - 1].nodes_across;
+        let short = ib_closed_channel(finest, 2.0)?;
+        rows.push(
+            row(format!("closed_channel_leakage_inset_2@ny={finest}"), "1", 0.0, short.leakage, 0.0, Criterion::Reported, source)
+                .note(format!("the same plate stopped 2 dx short of each wall (the nearest a kernel refused at walls allows): the flow through the gaps, {:.0}× the closed plate's; plate {:.4} and walls {:.4} of the body force", short.leakage / channels[channels.len() - 1].leakage, short.plate_share, short.wall_share)),
+        );
         Ok(rows)
     }
 }
+
+/// The closed channel's leakage bound (see its row's note).
+const CHANNEL_LEAKAGE: f64 = 1e-4;
 
 /// The finest Couette errors' bounds: the measured errors (2.80 % at n_y = 64, 1.38 % at 128;
 /// the traction's the same) with 25 % margin.

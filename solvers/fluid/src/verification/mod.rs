@@ -41,8 +41,8 @@ pub use schafer_turek::{
 use mefi_validation::{Case, CaseError, Criterion, Row, Size};
 
 pub use ib_moving_wall::{
-    CouetteResult, IbMovingWall, LeakageResult, StokesResult, ib_couette, ib_stokes_second,
-    ib_translating_sphere, sphere_forcing,
+    ClosedChannelResult, CouetteResult, IbMovingWall, LeakageResult, StokesResult,
+    ib_closed_channel, ib_couette, ib_stokes_second, ib_translating_sphere, sphere_forcing,
 };
 
 use crate::domain::Domain;
