@@ -1,10 +1,12 @@
 //! Lattice updates per second (MLUPS) of a 3-D channel (periodic along x, walls at the y and z
-//! faces) at three sizes in f32 and f64 storage, beside a STREAM-like triad measured in the same
-//! run; the bound is the triad bandwidth over the bytes one update moves (19 loads + 19 stores of
-//! a population, 1 byte of node kind). Ends with the time one 0.8-s cardiac cycle of the valve
-//! model would take at dx = 0.5 mm. `cargo bench -p mefi-fluid --bench lbm`
-//! (`MEFI_BENCH_SIZES=32,48,64` to choose the cubes; `MEFI_BENCH_STEPS=10` for a fixed number of
-//! timed steps, e.g. to count instructions under callgrind).
+//! faces) at three sizes in f32 and f64 storage, beside a STREAM-like triad measured in the
+//! same run; the bound is the triad bandwidth over the bytes one update moves (19 loads + 19
+//! stores of a population, 1 byte of node kind). Each figure is the best of 3 timings, and the
+//! triad the best of those taken between the sizes (STREAM's practice: other load only slows a
+//! run). Ends with the time one 0.8-s cardiac cycle of the valve model would take at dx = 0.5
+//! mm. `cargo bench -p mefi-fluid --bench lbm` (`MEFI_BENCH_SIZES=32,48,64` to choose the
+//! cubes; `MEFI_BENCH_STEPS=10` for a fixed number of timed steps, e.g. to count instructions
+//! under callgrind).
 
 use std::time::Instant;
 
@@ -54,13 +56,21 @@ fn mlups<P: Population>(n: usize, smagorinsky: f64) -> (f64, usize) {
         .ok()
         .and_then(|s| s.trim().parse().ok())
         .unwrap_or_else(|| ((2e8 / fluid as f64) as usize).clamp(5, 400));
-    let t = Instant::now();
-    for _ in 0..steps {
-        l.step();
+    // The best of REPEATS timings, as STREAM reports its best: on a shared machine the other
+    // load only ever slows a run down.
+    let mut best = f64::INFINITY;
+    for _ in 0..REPEATS {
+        let t = Instant::now();
+        for _ in 0..steps {
+            l.step();
+        }
+        best = best.min(t.elapsed().as_secs_f64());
     }
-    let s = t.elapsed().as_secs_f64();
-    (fluid as f64 * steps as f64 / s / 1e6, fluid)
+    (fluid as f64 * steps as f64 / best / 1e6, fluid)
 }
+
+/// Timings per size and precision (the best is reported), and triads around them.
+const REPEATS: usize = 3;
 
 fn main() {
     let sizes: Vec<usize> = std::env::var("MEFI_BENCH_SIZES")
@@ -73,15 +83,24 @@ fn main() {
         .and_then(|s| s.trim().parse().ok())
         .unwrap_or(0.17);
     let threads = rayon::current_num_threads();
-    let bandwidth = triad_gb_per_s(1 << 24, 5);
-    println!("triad: {bandwidth:.1} GB/s ({threads} threads); C_s = {smagorinsky}");
-    let bytes = |b: usize| (19 * 2 * b + 1) as f64;
-    let mut best_f32: f64 = 0.0;
+    // The bound from the best triad of the run, one taken before and one after each size's
+    // updates: the shares compare the updates with the machine as fast as it was seen.
+    let mut bandwidth = triad_gb_per_s(1 << 24, 5);
+    let mut runs = Vec::new();
     for &n in &sizes {
         let (m32, fluid) = mlups::<f32>(n, smagorinsky);
         let (m64, _) = mlups::<f64>(n, smagorinsky);
+        bandwidth = bandwidth.max(triad_gb_per_s(1 << 24, 5));
+        runs.push((n, fluid, m32, m64));
+    }
+    println!(
+        "triad: {bandwidth:.1} GB/s ({threads} threads, the best of the run); C_s = {smagorinsky}"
+    );
+    let bytes = |b: usize| (19 * 2 * b + 1) as f64;
+    let (b32, b64) = (bandwidth * 1e3 / bytes(4), bandwidth * 1e3 / bytes(8));
+    let mut best_f32: f64 = 0.0;
+    for (n, fluid, m32, m64) in runs {
         best_f32 = best_f32.max(m32);
-        let (b32, b64) = (bandwidth * 1e3 / bytes(4), bandwidth * 1e3 / bytes(8));
         println!(
             "channel {n}³ ({fluid} fluid nodes): f32 {m32:.1} MLUPS ({:.0} % of the {b32:.0}-MLUPS bound), f64 {m64:.1} MLUPS ({:.0} % of {b64:.0})",
             100.0 * m32 / b32,
