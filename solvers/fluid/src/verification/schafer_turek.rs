@@ -598,7 +598,7 @@ pub fn shedding_cylinder_2d<P: Population>(
 pub struct SchaferTurek3d1z;
 
 /// c_D's spread over one acoustic round trip of the channel that counts as steady.
-const STEADY: f64 = 1e-5;
+pub const STEADY: f64 = 1e-5;
 
 /// The refined 3D-1Z values: John 2002 (Int. J. Numer. Meth. Fluids 40:775), confirmed by
 /// Bayraktar, Mierka & Turek 2012 (Int. J. Comput. Sci. Eng. 7:253) with FeatFlow.
@@ -620,7 +620,7 @@ impl SchaferTurek3d1z {
 
 /// The step cap of a 3D-1Z run, in proportion to N/u_lat: about 2.5× the steps measured, 3,200
 /// at (D/dx, u_lat) = (5, 0.1) and 11,500 at (10, 0.05).
-fn max_steps_3d(cells_per_diameter: usize, u_max_lattice: f64) -> usize {
+pub fn max_steps_3d(cells_per_diameter: usize, u_max_lattice: f64) -> usize {
     (150.0 * cells_per_diameter as f64 / u_max_lattice) as usize
 }
 
