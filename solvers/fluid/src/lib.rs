@@ -47,10 +47,12 @@
 //! above f64's (the row allows 5 % of the discretisation error); the collision sums its
 //! momentum term in f64 for it (see `solver`'s `collide_lanes`).
 //!
+//! 3D-1Z's c_D within 2 % on a single grid takes D/dx = 20 (+0.78 %, 38 min on two cores: the
+//! `schafer_turek_3d` example), too long for `mefi validate`, whose row judges the grid-converged
+//! value of D/dx = 5 and 10 (+0.24 %).
+//!
 //! Not yet: a structure coupled two-way through the IB (the interface is here: positions and
-//! velocities in, traction out), and 3D-1Z's c_D within the 2 % on a single grid that
-//! `mefi validate` runs (about D/dx = 20: 8× the nodes of the D/dx = 10 run; the row judges the
-//! grid-converged value).
+//! velocities in, traction out).
 
 // Direction and tensor indices address several arrays at once (c_i, w_i, f_i; Π_ab): index loops
 // read as the formulas do.
