@@ -225,10 +225,8 @@ mod tests {
         let dims = [n, n, 2];
         let periodic = [false, false, true];
         let g = grid(dims);
-        let triangulated = surface(
-            to_mm(&g, cylinder(2, c, radius, [-2.0, 4.0], 256, 6, 0.05).0),
-            cylinder(2, c, radius, [-2.0, 4.0], 256, 6, 0.05).1,
-        );
+        let (nodes, tris) = cylinder(2, c, radius, [-2.0, 4.0], 256, 6, 0.05);
+        let triangulated = surface(to_mm(&g, nodes), tris);
         let domain = if mesh {
             Domain::from_surface(&triangulated, &g, periodic, Fluid::Inside)
                 .unwrap()
